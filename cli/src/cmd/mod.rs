@@ -1,0 +1,19 @@
+//! One module per subcommand. Each returns the process exit code.
+
+pub mod run;
+
+use crate::Command;
+
+pub const EXIT_OK: u8 = 0;
+pub const EXIT_REJECTED: u8 = 1;
+pub const EXIT_USAGE: u8 = 2;
+
+pub fn dispatch(command: Command) -> u8 {
+    match command {
+        Command::Run(args) => run::run(args),
+        _ => {
+            eprintln!("thbipc: this subcommand is not built yet");
+            EXIT_USAGE
+        }
+    }
+}

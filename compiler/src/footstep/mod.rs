@@ -1,0 +1,1 @@
+//! Footstep planning: the compound transition model, anytime A*, RRT.

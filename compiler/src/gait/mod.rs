@@ -1,0 +1,1 @@
+//! Gait generation: foot trajectories, ZMP preview control with multibody correction, joint IK.

@@ -1,0 +1,1 @@
+//! Verification of every control sample: ZMP, limits, torques, friction, clearance, bus budget.

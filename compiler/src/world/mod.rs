@@ -1,0 +1,1 @@
+//! World model: height grid maps from mission declarations or ROS map_server files.

@@ -1,0 +1,1 @@
+//! End-to-end and golden-file tests live in `tests/tests/`; this crate holds their helpers.
