@@ -1,1 +1,4 @@
 //! Gait generation: foot trajectories, ZMP preview control with multibody correction, joint IK.
+
+pub mod preview;
+pub mod spline;
