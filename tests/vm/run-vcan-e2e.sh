@@ -1,0 +1,340 @@
+#!/usr/bin/env bash
+# The real SocketCAN path end to end: boots a small emulated VM whose kernel has CAN (this machine's
+# kernel has none), creates vcan0 in it and runs `thbipc run BUNDLE --can vcan0` against the
+# simulated-controller process `thbip-simctl serve` on vcan0 (the commands of
+# /work/notes/vm-contract.md, see scenario-thbipc.sh).
+#
+# What it needs and where it gets it (cached in .cache/vm/, gitignored):
+#   qemu-system-x86_64      installed from apt (qemu-system-x86); never downloaded here
+#   Debian kernel 6.1 amd64 `apt-get download` of the package linux-image-amd64 depends on (generic
+#                           flavour; it ships can.ko can-raw.ko can-dev.ko vcan.ko), else a pinned URL
+#   busybox-static          the same way; the VM's userland and the host's cpio
+#   can-probe               tests/vm/can-probe.c, cc -static
+#   thbipc, thbip-simctl    this workspace, static (crt-static), in target/vm/
+#
+# Usage: tests/vm/run-vcan-e2e.sh [--probe-only] [--scenario FILE]
+#   --probe-only   boot the VM and prove vcan0 only (no workspace build): tests the VM machinery
+#   --scenario F   run guest script F instead of scenario-thbipc.sh
+# Environment (all optional):
+#   THBIPC_VM_CACHE       download cache (default <repo>/.cache/vm)
+#   THBIPC_VM_WORK        initramfs staging, static builds, VM output (default <repo>/target/vm)
+#   THBIPC_VM_BIN_DIR     directory with prebuilt static thbipc and thbip-simctl (skips the cargo build)
+#   THBIPC_VM_BUNDLE      bundle copied in as /vm/bundle.thb (default: simctl's fixture bundle)
+#   THBIPC_VM_RUN_ARGS    extra arguments for `thbipc run` (e.g. "--speed 0.5")
+#   THBIPC_VM_SIM_ARGS    extra arguments for `thbip-simctl serve` (e.g. "--sync-timeout-ms 200")
+#   THBIPC_VM_CASES       guest cases to run (default "nominal fault")
+#   THBIPC_VM_FAULT_INJECT  --inject value of the fault case (default lost-feedback:l_knee@1.0)
+#   THBIPC_VM_TIMEOUT     seconds the VM may run in all (default 170)
+#   THBIPC_VM_KERNEL_PKG  kernel package to use instead of what linux-image-amd64 depends on
+#   THBIPC_VM_SMP, THBIPC_VM_MEM  vCPUs (default 2) and MiB (default 512)
+#
+# Exit status: 0 every case passed; 1 a case failed or the VM timed out (the test's fault);
+#   2 usage; 3 "VM could not start" (no qemu, no kernel, no CAN in the VM: the machine's fault,
+#   printed loudly); 4 the static build of the guest binaries failed.
+set -euo pipefail
+
+readonly EXIT_FAIL=1 EXIT_USAGE=2 EXIT_NO_VM=3 EXIT_BUILD=4
+here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
+repo=$(cd "$here/../.." && pwd)
+cache=${THBIPC_VM_CACHE:-$repo/.cache/vm}
+work=${THBIPC_VM_WORK:-$repo/target/vm}
+timeout_s=${THBIPC_VM_TIMEOUT:-170}
+smp=${THBIPC_VM_SMP:-2}
+mem=${THBIPC_VM_MEM:-512}
+target=x86_64-unknown-linux-gnu
+
+# Fallbacks for machines whose apt has no Debian bookworm sources; sha256 from the archive's index.
+readonly PINNED_KERNEL_PKG=linux-image-6.1.0-58-amd64
+readonly PINNED_KERNEL_URL=(removed)
+readonly PINNED_KERNEL_SHA256=e5eb7add01e7993adf13dd57842cd1fb0f7fe9d99aa893268bec6adce2de7e55
+readonly PINNED_BUSYBOX_URL=(removed)
+readonly PINNED_BUSYBOX_SHA256=3d3fdbe91d4660c873e14b092c213fe81c1da6362daa236eb25d0171eb108744
+
+probe_only=0
+scenario=$here/scenario-thbipc.sh
+while [ $# -gt 0 ]; do
+    case $1 in
+        --probe-only) probe_only=1 ;;
+        --scenario)
+            [ $# -ge 2 ] || { echo "run-vcan-e2e: --scenario needs a file" >&2; exit $EXIT_USAGE; }
+            scenario=$2
+            shift
+            ;;
+        -h | --help) sed -n '2,/^set -euo/p' "$0" | sed '$d; s/^# \{0,1\}//'; exit 0 ;;
+        *) echo "run-vcan-e2e: unknown argument $1 (see --help)" >&2; exit $EXIT_USAGE ;;
+    esac
+    shift
+done
+
+t_start=$(date +%s.%N)
+log() { echo "run-vcan-e2e: $*"; }
+elapsed() { awk -v a="$t_start" -v b="$(date +%s.%N)" 'BEGIN { printf "%.1f", b - a }'; }
+
+no_vm() {
+    {
+        echo
+        echo "################################################################################"
+        echo "##  VM could not start: $*"
+        echo "##  The SocketCAN end-to-end test did NOT run (exit $EXIT_NO_VM)."
+        echo "################################################################################"
+        echo
+    } >&2
+    exit $EXIT_NO_VM
+}
+
+build_failed() {
+    echo "run-vcan-e2e: BUILD FAILED: $* (exit $EXIT_BUILD)" >&2
+    exit $EXIT_BUILD
+}
+
+# ---------------------------------------------------------------------------------------------------
+# Downloads (cached). One run at a time per cache: concurrent runs would race on the extraction.
+
+mkdir -p "$cache/debs" "$work"
+exec 9>"$cache/.lock"
+flock 9
+
+command -v qemu-system-x86_64 >/dev/null ||
+    no_vm "qemu-system-x86_64 not found (install it: apt-get update && apt-get install -y --no-install-recommends qemu-system-x86)"
+
+# fetch_deb PACKAGE PINNED_URL PINNED_SHA256 -> prints the path of the .deb in the cache
+fetch_deb() {
+    local pkg=$1 url=$2 sha=$3 deb
+    deb=$(ls "$cache/debs/${pkg}"_*.deb 2>/dev/null | head -n 1 || true)
+    if [ -n "$deb" ]; then
+        echo "$deb"
+        return 0
+    fi
+    if command -v apt-get >/dev/null && (cd "$cache/debs" && apt-get download -q "$pkg" >&2 2>"$cache/debs/apt.err"); then
+        ls "$cache/debs/${pkg}"_*.deb | head -n 1
+        return 0
+    fi
+    if [ -n "$url" ] && [ "$pkg" = "$(basename "$url" | sed 's/_.*//')" ]; then
+        log "apt-get download $pkg failed ($(tail -n 1 "$cache/debs/apt.err" 2>/dev/null)); trying $url" >&2
+        local tmp=$cache/debs/.partial.deb
+        if { command -v curl >/dev/null && curl -fsSL --retry 3 -o "$tmp" "$url"; } ||
+            { command -v wget >/dev/null && wget -q -O "$tmp" "$url"; }; then
+            if echo "$sha  $tmp" | sha256sum -c --quiet - >/dev/null 2>&1; then
+                deb=$cache/debs/$(basename "$url" | sed 's/%2b/+/g; s/%2B/+/g')
+                mv "$tmp" "$deb"
+                echo "$deb"
+                return 0
+            fi
+            echo "run-vcan-e2e: $url: sha256 mismatch" >&2
+        fi
+        rm -f "$tmp"
+    fi
+    return 1
+}
+
+# extract_vmlinux BZIMAGE OUT: the ELF kernel inside a bzImage, kept only if it has a PVH entry
+# (ELF note Xen/0x12) so that qemu can boot it directly.
+extract_vmlinux() {
+    local bz=$1 out=$2 off magic tool
+    for magic in '\xfd7zXZ\x00:xz' '\x28\xb5\x2f\xfd:zstd' '\x1f\x8b\x08\x00:gzip'; do
+        tool=${magic##*:}
+        command -v "$tool" >/dev/null || continue
+        for off in $(LC_ALL=C grep -obUaP "${magic%:*}" "$bz" 2>/dev/null | cut -d: -f1 | head -n 3); do
+            tail -c +$((off + 1)) "$bz" | "$tool" -dc 2>/dev/null >"$out" || true
+            if [ "$(head -c 4 "$out" | od -An -tx1 | tr -d ' \n')" = 7f454c46 ]; then
+                if command -v readelf >/dev/null && readelf -n "$out" 2>/dev/null | grep -q 'Unknown note type: (0x00000012)'; then
+                    return 0
+                fi
+                return 1
+            fi
+        done
+    done
+    return 1
+}
+
+# The generic flavour kernel that linux-image-amd64 currently depends on (not -cloud-, not -rt-).
+kernel_pkg=${THBIPC_VM_KERNEL_PKG:-}
+if [ -z "$kernel_pkg" ]; then
+    cached=$(ls "$cache/debs"/linux-image-*-amd64_*.deb 2>/dev/null | sort -V | tail -n 1 || true)
+    if [ -n "$cached" ]; then
+        kernel_pkg=$(basename "$cached" | sed 's/_.*//')
+    else
+        kernel_pkg=$(apt-cache depends linux-image-amd64 2>/dev/null |
+            sed -n 's/^ *Depends: \(linux-image-[0-9][0-9.]*-[0-9]*-amd64\)$/\1/p' | head -n 1 || true)
+        kernel_pkg=${kernel_pkg:-$PINNED_KERNEL_PKG}
+    fi
+fi
+case $kernel_pkg in
+    *-cloud-* | *-rt-*) no_vm "$kernel_pkg has no vcan; use the generic linux-image-<ver>-amd64" ;;
+esac
+
+kernel_deb=$(fetch_deb "$kernel_pkg" "$PINNED_KERNEL_URL" "$PINNED_KERNEL_SHA256") ||
+    no_vm "cannot download the kernel package $kernel_pkg ($(tail -n 1 "$cache/debs/apt.err" 2>/dev/null); 'apt-get update' first?)"
+busybox_deb=$(fetch_deb busybox-static "$PINNED_BUSYBOX_URL" "$PINNED_BUSYBOX_SHA256") ||
+    no_vm "cannot download busybox-static ($(tail -n 1 "$cache/debs/apt.err" 2>/dev/null); 'apt-get update' first?)"
+
+# Kernel image and the four CAN modules, decompressed (busybox insmod reads plain .ko only).
+kdir=$cache/kernel/$(basename "$kernel_deb" .deb)
+if [ ! -f "$kdir/ok" ]; then
+    rm -rf "$kdir" && mkdir -p "$kdir/x" "$kdir/modules"
+    dpkg-deb --fsys-tarfile "$kernel_deb" | tar -x -C "$kdir/x" --wildcards \
+        './boot/vmlinuz-*' './lib/modules/*/kernel/net/can/can.ko*' './lib/modules/*/kernel/net/can/can-raw.ko*' \
+        './lib/modules/*/kernel/drivers/net/can/dev/can-dev.ko*' './lib/modules/*/kernel/drivers/net/can/vcan.ko*' ||
+        no_vm "$kernel_deb does not contain vmlinuz and can.ko can-raw.ko can-dev.ko vcan.ko"
+    cp "$kdir"/x/boot/vmlinuz-* "$kdir/vmlinuz"
+    for m in can can-raw can-dev vcan; do
+        f=$(find "$kdir/x/lib/modules" -name "$m.ko*" | head -n 1)
+        [ -n "$f" ] || no_vm "$kernel_deb has no $m.ko"
+        case $f in
+            *.ko) cp "$f" "$kdir/modules/$m.ko" ;;
+            *.ko.xz) xz -dc "$f" >"$kdir/modules/$m.ko" ;;
+            *.ko.zst) zstd -qdc "$f" >"$kdir/modules/$m.ko" ;;
+            *.ko.gz) gzip -dc "$f" >"$kdir/modules/$m.ko" ;;
+            *) no_vm "unknown module compression: $f" ;;
+        esac
+    done
+    rm -rf "$kdir/x"
+    extract_vmlinux "$kdir/vmlinuz" "$kdir/vmlinux" || rm -f "$kdir/vmlinux"
+    touch "$kdir/ok"
+fi
+# The uncompressed kernel boots through its PVH entry, skipping ~5 s of emulated decompression.
+kernel_image=$kdir/vmlinuz
+[ -s "$kdir/vmlinux" ] && [ "${THBIPC_VM_BZIMAGE:-0}" != 1 ] && kernel_image=$kdir/vmlinux
+bbdir=$cache/busybox/$(basename "$busybox_deb" .deb)
+if [ ! -x "$bbdir/busybox" ]; then
+    rm -rf "$bbdir" && mkdir -p "$bbdir/x"
+    dpkg-deb -x "$busybox_deb" "$bbdir/x"
+    cp "$bbdir/x/bin/busybox" "$bbdir/busybox"
+    rm -rf "$bbdir/x"
+fi
+busybox=$bbdir/busybox
+flock -u 9
+log "kernel $(basename "$kernel_deb") ($(basename "$kernel_image")), $(basename "$busybox_deb") ($(elapsed) s)"
+
+# ---------------------------------------------------------------------------------------------------
+# Static guest binaries.
+
+mkdir -p "$work/bin"
+if [ ! -x "$work/bin/can-probe" ] || [ "$here/can-probe.c" -nt "$work/bin/can-probe" ]; then
+    ${CC:-cc} -static -O2 -Wall -o "$work/bin/can-probe" "$here/can-probe.c" ||
+        build_failed "cc -static tests/vm/can-probe.c (needs gcc and libc6-dev)"
+fi
+
+guest_bins=("$work/bin/can-probe")
+if [ $probe_only = 0 ]; then
+    if [ -n "${THBIPC_VM_BIN_DIR:-}" ]; then
+        bin_dir=$THBIPC_VM_BIN_DIR
+    else
+        log "building static thbipc and thbip-simctl into $work/cargo (crt-static, release)"
+        # Its own target dir: the static flags must not invalidate the shared target/. Only the target
+        # crates get +crt-static (explicit --target), so build scripts and proc macros stay dynamic.
+        (
+            cd "$repo"
+            unset RUSTFLAGS CARGO_BUILD_RUSTFLAGS CARGO_TARGET_DIR CARGO_BUILD_TARGET
+            CARGO_ENCODED_RUSTFLAGS=$'-Ctarget-feature=+crt-static' \
+                CARGO_PROFILE_RELEASE_DEBUG=0 \
+                "${CARGO:-cargo}" build --release --target "$target" --target-dir "$work/cargo" \
+                -p thbipc --bin thbipc -p runtime --bin thbip-simctl
+        ) || build_failed "cargo build of the static thbipc and thbip-simctl"
+        bin_dir=$work/cargo/$target/release
+    fi
+    for b in thbipc thbip-simctl; do
+        [ -x "$bin_dir/$b" ] || build_failed "$bin_dir/$b missing"
+        file_out=$(file -b "$bin_dir/$b" 2>/dev/null || echo "static")
+        case $file_out in
+            *dynamically\ linked*) build_failed "$bin_dir/$b is dynamically linked (needs crt-static)" ;;
+        esac
+        guest_bins+=("$bin_dir/$b")
+    done
+fi
+
+# ---------------------------------------------------------------------------------------------------
+# Initramfs: busybox, modules, /init, /vm/{env,scenario.sh,bin/*,bundle.thb}.
+
+root=$work/initramfs
+rm -rf "$root"
+mkdir -p "$root"/{bin,dev,proc,sys,tmp,out,lib/modules,vm/bin}
+cp "$busybox" "$root/bin/busybox"
+cp "$kdir"/modules/*.ko "$root/lib/modules/"
+cp "$here/init" "$root/init"
+chmod 755 "$root/init"
+cp "${guest_bins[@]}" "$root/vm/bin/"
+if [ $probe_only = 1 ]; then
+    printf 'echo "probe-only: vcan0 works"\nexit 0\n' >"$root/vm/scenario.sh"
+else
+    [ -f "$scenario" ] || { echo "run-vcan-e2e: no scenario $scenario" >&2; exit $EXIT_USAGE; }
+    cp "$scenario" "$root/vm/scenario.sh"
+fi
+if [ -n "${THBIPC_VM_BUNDLE:-}" ]; then
+    [ -f "$THBIPC_VM_BUNDLE" ] || { echo "run-vcan-e2e: THBIPC_VM_BUNDLE=$THBIPC_VM_BUNDLE: no such file" >&2; exit $EXIT_USAGE; }
+    cp "$THBIPC_VM_BUNDLE" "$root/vm/bundle.thb"
+fi
+# The scenario gets most of the VM's time; the rest is for boot and shipping /out back.
+scenario_timeout=$((timeout_s > 40 ? timeout_s - 25 : timeout_s * 2 / 3))
+{
+    printf 'VM_IFACE=vcan0\n'
+    printf 'VM_SCENARIO_TIMEOUT=%q\n' "$scenario_timeout"
+    printf 'VM_RUN_ARGS=%q\n' "${THBIPC_VM_RUN_ARGS:-}"
+    printf 'VM_SIM_ARGS=%q\n' "${THBIPC_VM_SIM_ARGS:-}"
+    printf 'VM_CASES=%q\n' "${THBIPC_VM_CASES:-nominal fault}"
+    printf 'VM_FAULT_INJECT=%q\n' "${THBIPC_VM_FAULT_INJECT:-lost-feedback:l_knee@1.0}"
+} >"$root/vm/env"
+initrd=$work/initramfs.cpio
+(cd "$root" && find . | sort | "$busybox" cpio -o -H newc -R 0:0 >"$initrd" 2>/dev/null)
+log "initramfs $(($(stat -c %s "$initrd") / 1024)) KiB ($(elapsed) s)"
+
+# ---------------------------------------------------------------------------------------------------
+# Boot. Console on ttyS0 -> console.log; /out comes back base64 on ttyS1 -> out.b64.
+
+out=$work/out
+rm -rf "$out"
+mkdir -p "$out"
+console=$out/console.log
+t_boot=$(date +%s.%N)
+set +e
+timeout -k 5 "$timeout_s" qemu-system-x86_64 \
+    -accel tcg -smp "$smp" -m "$mem" \
+    -nodefaults -no-user-config -display none -no-reboot \
+    -kernel "$kernel_image" -initrd "$initrd" \
+    -append "console=ttyS0 quiet loglevel=4 panic=-1 rdinit=/init" \
+    -serial "file:$console" -serial "file:$out/out.b64" \
+    </dev/null >"$out/qemu.txt" 2>&1
+qemu_rc=$?
+set -e
+vm_s=$(awk -v a="$t_boot" -v b="$(date +%s.%N)" 'BEGIN { printf "%.1f", b - a }')
+
+echo "----- VM console ($console) -----"
+tr -d '\r' <"$console" | sed 's/\x1b\[[0-9;?]*[a-zA-Z]//g; s/^/vm| /'
+echo "----- end of VM console -----"
+
+if [ -s "$out/out.b64" ]; then
+    mkdir -p "$out/files"
+    tr -d '\r' <"$out/out.b64" | sed -n '/^VM-OUT-BEGIN$/,/^VM-OUT-END$/p' | sed '1d;$d' |
+        base64 -d 2>/dev/null | tar -xz -C "$out/files" 2>/dev/null &&
+        log "guest /out copied to $out/files"
+fi
+
+marker() { tr -d '\r' <"$console" | sed -n "s/^$1 *//p" | head -n 1; }
+started=$(marker 'VM-INIT: started')
+if [ -z "$started" ]; then
+    qemu_msg=$(tail -n 3 "$out/qemu.txt" 2>/dev/null | tr '\n' ' ')
+    if [ $qemu_rc = 124 ]; then
+        no_vm "the kernel did not reach /init within ${timeout_s} s (qemu: ${qemu_msg:-no message})"
+    fi
+    no_vm "the kernel did not reach /init; qemu exited $qemu_rc ${qemu_msg:+($qemu_msg)}"
+fi
+vm_error=$(marker 'VM-INIT-ERROR:')
+[ -z "$vm_error" ] || no_vm "inside the VM: $vm_error"
+result=$(marker 'VM-RESULT:')
+boot_s=$(echo "$started" | sed -n 's/.*uptime=\([0-9.]*\).*/\1/p')
+ready_s=$(marker 'VM-CAN-READY' | sed -n 's/.*uptime=\([0-9.]*\).*/\1/p')
+log "timing: /init at ${boot_s:-?} s guest uptime, vcan0 ready at ${ready_s:-?} s, VM wall ${vm_s} s, total $(elapsed) s"
+
+if [ -z "$result" ]; then
+    echo "run-vcan-e2e: FAILED: the VM gave no result within ${timeout_s} s (qemu exit $qemu_rc): the scenario hung?" >&2
+    exit $EXIT_FAIL
+fi
+code=${result%% *}
+grep -a '^CASE ' "$console" | tr -d '\r' | sed 's/^/run-vcan-e2e: /' || true
+if [ "$code" = 0 ]; then
+    log "PASSED (SocketCAN end to end on vcan0 in the VM)"
+    exit 0
+fi
+[ "$code" = 124 ] && echo "run-vcan-e2e: FAILED: the scenario timed out inside the VM" >&2
+echo "run-vcan-e2e: FAILED: scenario exit status $code" >&2
+exit $EXIT_FAIL

@@ -1,0 +1,126 @@
+# Guest scenario (busybox sh, run by tests/vm/init inside the VM as /vm/scenario.sh).
+#
+# The real SocketCAN path end to end, as written in /work/notes/vm-contract.md:
+#   nominal: thbip-simctl serve on vcan0 in the background, `thbipc run BUNDLE --can vcan0 --log`,
+#            expect exit 0, a `run summary:` and a candump -L log with frames; simctl exits 0.
+#   fault:   simctl injects lost feedback of a joint; expect exit 3 (controlled stop) and FAULT shown.
+# Every case prints `CASE <name>: PASS` or `CASE <name>: FAIL <why>`; the exit status is the number of
+# failed cases. Everything a case produced lands in /out/<case>/, which the host gets back.
+#
+# Settings from /vm/env (written by the host): VM_IFACE, VM_RUN_ARGS, VM_SIM_ARGS, VM_FAULT_INJECT,
+# VM_CASES. /vm/bundle.thb is used when the host supplied one, else simctl's fixture bundle.
+
+failed=0
+iface=${VM_IFACE:-vcan0}
+
+# Lines of the form `(1700000000.000000) vcan0 080#0100` (candump -L).
+count_frames() {
+    grep -cE "^\([0-9]+\.[0-9]+\) $iface [0-9A-Fa-f]{3,8}#" "$1" 2>/dev/null
+}
+
+# Wait until simctl has its CAN socket open (its receive filters appear in /proc/net/can/rcvlist_all),
+# so `thbipc run`'s precheck never races the controllers' start-up. Gives up after ~5 s.
+wait_for_listener() {
+    pid=$1
+    i=0
+    while [ $i -lt 50 ]; do
+        kill -0 "$pid" 2>/dev/null || return 1
+        if grep -q "$iface" /proc/net/can/rcvlist_all 2>/dev/null &&
+            ! grep -q "($iface: no entry)" /proc/net/can/rcvlist_all 2>/dev/null; then
+            return 0
+        fi
+        # Some kernels list filters per list file; any of them counts.
+        if cat /proc/net/can/rcvlist_* 2>/dev/null | grep -E "^ +$iface " >/dev/null; then
+            return 0
+        fi
+        usleep 100000
+        i=$((i + 1))
+    done
+    return 0 # not visible (format differs): carry on, the precheck has its own timeout
+}
+
+pass() { echo "CASE $1: PASS"; }
+fail() {
+    echo "CASE $1: FAIL $2"
+    failed=$((failed + 1))
+}
+
+show() { # file, lines
+    echo "----- $1 (last ${2} lines) -----"
+    tail -n "$2" "$1" 2>/dev/null
+    echo "-----"
+}
+
+# run_case NAME EXPECTED_RUN_EXIT SIM_EXTRA_ARGS
+run_case() {
+    name=$1
+    want=$2
+    sim_extra=$3
+    dir=/out/$name
+    mkdir -p "$dir"
+    echo "=== case $name: thbip-simctl serve --can $iface --idle-exit 2 $VM_SIM_ARGS $sim_extra"
+    # shellcheck disable=SC2086 # argument lists are meant to split
+    thbip-simctl serve --can "$iface" --idle-exit 2 $VM_SIM_ARGS $sim_extra >"$dir/simctl.txt" 2>&1 &
+    sim=$!
+    if ! wait_for_listener "$sim"; then
+        wait "$sim"
+        fail "$name" "thbip-simctl exited before the run (exit $?)"
+        show "$dir/simctl.txt" 30
+        return
+    fi
+    echo "=== case $name: thbipc run $bundle --can $iface --log $dir/run.log $VM_RUN_ARGS"
+    start=$(cut -d' ' -f1 /proc/uptime)
+    # shellcheck disable=SC2086
+    thbipc run "$bundle" --can "$iface" --log "$dir/run.log" $VM_RUN_ARGS >"$dir/run.txt" 2>"$dir/run.err"
+    run_rc=$?
+    end=$(cut -d' ' -f1 /proc/uptime)
+    wait "$sim"
+    sim_rc=$?
+    frames=$(count_frames "$dir/run.log")
+    frames=${frames:-0}
+    echo "$run_rc" >"$dir/run.exit"
+    echo "$sim_rc" >"$dir/simctl.exit"
+    echo "=== case $name: run exit $run_rc (want $want), simctl exit $sim_rc, $frames frames logged, run took $start..$end s uptime"
+    sed -n '/^run summary:/,$p' "$dir/run.txt"
+
+    why=""
+    [ "$run_rc" = "$want" ] || why="$why thbipc run exited $run_rc, expected $want;"
+    [ "$frames" -gt 0 ] || why="$why no candump -L frames in the --log file;"
+    if [ "$want" = 0 ]; then
+        grep -q '^run summary:' "$dir/run.txt" || why="$why no 'run summary:' on stdout;"
+        [ "$sim_rc" = 0 ] || why="$why thbip-simctl exited $sim_rc, expected 0;"
+    else
+        cat "$dir/run.txt" "$dir/run.err" "$dir/run.log" 2>/dev/null | grep -q FAULT ||
+            why="$why no FAULT in the run's output or log;"
+    fi
+    if [ -z "$why" ]; then
+        pass "$name"
+    else
+        fail "$name" "$why"
+        show "$dir/run.txt" 40
+        show "$dir/run.err" 40
+        show "$dir/simctl.txt" 40
+        show "$dir/run.log" 10
+    fi
+}
+
+if [ -f /vm/bundle.thb ]; then
+    bundle=/vm/bundle.thb
+else
+    bundle=/tmp/demo.thb
+    if ! thbip-simctl fixture-bundle "$bundle" >/out/fixture.txt 2>&1; then
+        cat /out/fixture.txt
+        echo "CASE fixture: FAIL thbip-simctl fixture-bundle exited non-zero"
+        exit 1
+    fi
+fi
+echo "=== bundle: $bundle ($(wc -c <"$bundle") bytes)"
+
+for c in ${VM_CASES:-nominal fault}; do
+    case $c in
+        nominal) run_case nominal 0 "" ;;
+        fault) run_case fault 3 "--inject ${VM_FAULT_INJECT:-lost-feedback:l_knee@1.0}" ;;
+        *) fail "$c" "unknown case (VM_CASES)" ;;
+    esac
+done
+exit "$failed"
