@@ -27,3 +27,25 @@ fn collect(dir: &'static Dir<'static>, out: &mut Vec<(&'static str, &'static [u8
         collect(d, out);
     }
 }
+
+/// Whether `path` (e.g. `robots/thbip2`) is a folder of the stdlib.
+pub fn has_dir(path: &str) -> bool {
+    STDLIB.get_dir(path).is_some()
+}
+
+/// Names of the folders directly inside `path`, sorted (e.g. the robots).
+pub fn subdirs(path: &str) -> Vec<&'static str> {
+    let Some(dir) = STDLIB.get_dir(path) else { return Vec::new() };
+    let mut out: Vec<&'static str> = dir.dirs().filter_map(|d| d.path().file_name()?.to_str()).collect();
+    out.sort_unstable();
+    out
+}
+
+/// Names of the `.walk` modules directly inside `path` (e.g. `gait` → `natural`, `level`), sorted.
+pub fn modules(path: &str) -> Vec<&'static str> {
+    let Some(dir) = STDLIB.get_dir(path) else { return Vec::new() };
+    let mut out: Vec<&'static str> =
+        dir.files().filter_map(|f| f.path().file_name()?.to_str()?.strip_suffix(".walk")).collect();
+    out.sort_unstable();
+    out
+}
