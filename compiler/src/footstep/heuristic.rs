@@ -1,0 +1,151 @@
+//! The A* heuristic: a 2D Dijkstra from the goal over the cells an ankle can pass, turned into a
+//! lower bound on the remaining cost.
+//!
+//! An ankle only ever rests on standable cells or swings over cells no higher than the step-over
+//! height above a standable surface, so its path to the goal stays in the "passable" set (standable
+//! cells, and obstacles no higher than the highest standable surface plus the step-over height).
+//! The Dijkstra runs on a coarse grid (cells of `max(resolution, 5 cm)`; a coarse cell is passable
+//! if any of its cells is) from every coarse cell touching the disk the goal ankles lie in, with
+//! 8-connected moves. Its distance `D` over-estimates a continuous path of length `ℓ` by at most the
+//! octile factor and two coarse cells, so `(D − 2√2·c) / 1.0824 ≤ ℓ`: an admissible bound on how
+//! far each foot still has to swing. Unreached cells get `+∞`: no ankle there can reach the goal.
+
+use crate::world::terrain::Terrain;
+use crate::world::{CellKind, WALL_MM};
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
+
+const OCTILE: f64 = 1.082_392_200_292_394; // max octile / Euclidean ratio, at 22.5°
+
+#[derive(Clone, Debug)]
+pub struct DistanceToGoal {
+    bounded: bool,
+    origin: [f64; 2],
+    cell: f64,
+    nx: usize,
+    ny: usize,
+    /// Coarse grid distances to the goal disk (m), +∞ where unreachable.
+    dist: Vec<f32>,
+    goal: [f64; 2],
+    goal_radius: f64,
+}
+
+impl DistanceToGoal {
+    /// `goal_radius`: every goal ankle position lies within this distance of `goal` (m);
+    /// `step_over`: the swing's step-over height (m).
+    pub fn new(terrain: &Terrain, goal: [f64; 2], goal_radius: f64, step_over: f64) -> DistanceToGoal {
+        let map = terrain.map;
+        if !map.bounded {
+            return DistanceToGoal {
+                bounded: false,
+                origin: [0.0; 2],
+                cell: 1.0,
+                nx: 0,
+                ny: 0,
+                dist: vec![],
+                goal,
+                goal_radius,
+            };
+        }
+        let factor = (0.05 / map.resolution).round().max(1.0) as usize;
+        let cell = factor as f64 * map.resolution;
+        let (nx, ny) = (map.nx.div_ceil(factor), map.ny.div_ceil(factor));
+        let top = (0..map.nx * map.ny)
+            .filter(|&i| map.kind[i] == CellKind::Standable)
+            .map(|i| map.height_mm[i] as i32)
+            .max()
+            .unwrap_or(0);
+        let limit = top + (step_over * 1000.0).round() as i32 + terrain.tol_mm as i32;
+        let mut passable = vec![false; nx * ny];
+        for iy in 0..map.ny {
+            for ix in 0..map.nx {
+                let i = iy * map.nx + ix;
+                let ok = match map.kind[i] {
+                    CellKind::Standable => true,
+                    CellKind::Obstacle => map.height_mm[i] != WALL_MM && (map.height_mm[i] as i32) <= limit,
+                    CellKind::Unknown => false,
+                };
+                if ok {
+                    passable[(iy / factor) * nx + ix / factor] = true;
+                }
+            }
+        }
+        let mut dist = vec![f32::INFINITY; nx * ny];
+        let mut heap = BinaryHeap::new();
+        for cy in 0..ny {
+            for cx in 0..nx {
+                let i = cy * nx + cx;
+                if !passable[i] {
+                    continue;
+                }
+                let (x0, y0) = (map.origin[0] + cx as f64 * cell, map.origin[1] + cy as f64 * cell);
+                let nearest_x = goal[0].clamp(x0, x0 + cell);
+                let nearest_y = goal[1].clamp(y0, y0 + cell);
+                if (nearest_x - goal[0]).hypot(nearest_y - goal[1]) <= goal_radius {
+                    dist[i] = 0.0;
+                    heap.push(Reverse((0u32, i as u32)));
+                }
+            }
+        }
+        let step_mm = (cell * 1000.0) as f32;
+        let moves: [(i32, i32, f32); 8] = [
+            (1, 0, 1.0),
+            (-1, 0, 1.0),
+            (0, 1, 1.0),
+            (0, -1, 1.0),
+            (1, 1, std::f32::consts::SQRT_2),
+            (1, -1, std::f32::consts::SQRT_2),
+            (-1, 1, std::f32::consts::SQRT_2),
+            (-1, -1, std::f32::consts::SQRT_2),
+        ];
+        while let Some(Reverse((d_mm, i))) = heap.pop() {
+            let i = i as usize;
+            let d = d_mm as f32 / 1000.0;
+            if d > dist[i] + 1e-6 {
+                continue;
+            }
+            let (cx, cy) = ((i % nx) as i32, (i / nx) as i32);
+            for (mx, my, w) in moves {
+                let (qx, qy) = (cx + mx, cy + my);
+                if qx < 0 || qy < 0 || qx >= nx as i32 || qy >= ny as i32 {
+                    continue;
+                }
+                let j = qy as usize * nx + qx as usize;
+                if !passable[j] {
+                    continue;
+                }
+                let nd_mm = d_mm + (w * step_mm).round() as u32;
+                let nd = nd_mm as f32 / 1000.0;
+                if nd < dist[j] {
+                    dist[j] = nd;
+                    heap.push(Reverse((nd_mm, j as u32)));
+                }
+            }
+        }
+        DistanceToGoal { bounded: true, origin: map.origin, cell, nx, ny, dist, goal, goal_radius }
+    }
+
+    /// A lower bound (m) on the length of any ankle path from `(x, y)` into the goal disk;
+    /// `+∞` if none exists.
+    #[inline]
+    pub fn lower_bound(&self, x: f64, y: f64) -> f64 {
+        if !self.bounded {
+            return ((x - self.goal[0]).hypot(y - self.goal[1]) - self.goal_radius).max(0.0);
+        }
+        let fx = (x - self.origin[0]) / self.cell;
+        let fy = (y - self.origin[1]) / self.cell;
+        if fx < 0.0 || fy < 0.0 || fx as usize >= self.nx || fy as usize >= self.ny {
+            return f64::INFINITY;
+        }
+        let d = self.dist[fy as usize * self.nx + fx as usize] as f64;
+        let euclid = ((x - self.goal[0]).hypot(y - self.goal[1]) - self.goal_radius).max(0.0);
+        if !d.is_finite() {
+            return f64::INFINITY;
+        }
+        ((d - 2.0 * std::f64::consts::SQRT_2 * self.cell) / OCTILE).max(euclid)
+    }
+
+    pub fn memory_bytes(&self) -> usize {
+        self.dist.len() * 4
+    }
+}

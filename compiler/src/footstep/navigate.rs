@@ -1,0 +1,248 @@
+//! Planning one `navigate` statement: A* (anytime), RRT or `auto`.
+
+use super::diagnose;
+use super::heuristic::DistanceToGoal;
+use super::model::TransitionModel;
+use super::params::{Budget, FootstepParams, PlanOptions};
+use super::rrt::rrt;
+use super::search::{Goal, Graph, Limits, Stop, ara_star, wrap};
+use super::validity::foothold_height;
+use crate::plan::{Foothold, NavigationReport};
+use crate::world::terrain::Terrain;
+use language::ir::{Foot, PlannerChoice, Pose2};
+use language::{Diagnostic, Span};
+use std::time::Instant;
+
+/// Everything one navigate produced, for the plan and for pictures.
+#[derive(Clone, Debug)]
+pub struct NavOutcome {
+    /// Placed footholds with the highest terrain under each swing (world z, m).
+    pub steps: Vec<(Foothold, f64)>,
+    pub report: NavigationReport,
+    /// Expansions and seconds to the first plan; to ε = 1.
+    pub first_solution: Option<(u64, f64)>,
+    pub optimal_at: Option<(u64, f64)>,
+    /// Set when no complete plan was found (`steps` is then the best partial plan).
+    pub failure: Option<Diagnostic>,
+    /// Support positions the search expanded (a sample, for pictures).
+    pub explored: Vec<[f64; 2]>,
+    /// Where the partial plan ends, on failure.
+    pub stuck: Option<[f64; 2]>,
+    /// Bytes the search held at its end.
+    pub memory_bytes: usize,
+}
+
+/// The two goal footholds: the feet side by side (model's nominal width) at `goal`.
+pub fn goal_footholds(model: &TransitionModel, goal: Pose2) -> [Foothold; 2] {
+    let (s, c) = goal.yaw.sin_cos();
+    let h = model.nominal_width / 2.0;
+    let at = |side: f64, foot| Foothold { foot, x: goal.x - s * side * h, y: goal.y + c * side * h, z: 0.0, yaw: goal.yaw };
+    [at(1.0, Foot::Left), at(-1.0, Foot::Right)]
+}
+
+#[allow(clippy::too_many_arguments)]
+pub fn navigate(
+    terrain: &Terrain,
+    params: &FootstepParams,
+    model: &TransitionModel,
+    options: &PlanOptions,
+    stance: [Foothold; 2],
+    goal: Pose2,
+    planner: PlannerChoice,
+    deadline: f64,
+    statement: usize,
+    span: Span,
+) -> NavOutcome {
+    let t0 = Instant::now();
+    let mut out = NavOutcome {
+        steps: Vec::new(),
+        report: NavigationReport {
+            statement,
+            planner: if planner == PlannerChoice::Rrt { "RRT" } else { "A*" },
+            epsilon: f64::INFINITY,
+            expansions: 0,
+            seconds: 0.0,
+            steps: 0,
+            cost: 0.0,
+        },
+        first_solution: None,
+        optimal_at: None,
+        failure: None,
+        explored: Vec::new(),
+        stuck: None,
+        memory_bytes: 0,
+    };
+    let [left, right] = stance;
+    // The goal must be standable: both goal footholds valid.
+    for hold in goal_footholds(model, goal) {
+        if let Err(r) = foothold_height(terrain, params, hold.foot, hold.x, hold.y, hold.yaw) {
+            let foot = if hold.foot == Foot::Left { "left" } else { "right" };
+            out.failure = Some(
+                Diagnostic::error(
+                    "E0404",
+                    format!("goal pose in collision: the {foot} foot at the goal: {}", r.describe(params)),
+                    span,
+                    "this goal",
+                )
+                .with_help("move the goal so both feet fit side by side on free, flat ground"),
+            );
+            out.report.seconds = t0.elapsed().as_secs_f64();
+            return out;
+        }
+    }
+    let goal_region = Goal { pose: goal, tolerance: options.goal_tolerance, yaw_tolerance: options.goal_yaw_tolerance };
+    // Already there, feet side by side?
+    let mid = ((left.x + right.x) / 2.0, (left.y + right.y) / 2.0);
+    let side_by_side = (left.x - right.x).hypot(left.y - right.y) <= model.nominal_width + 2.0 * model.position
+        && wrap(left.yaw - right.yaw).abs() < 1e-6;
+    if side_by_side
+        && (mid.0 - goal.x).hypot(mid.1 - goal.y) <= options.goal_tolerance
+        && wrap(left.yaw - goal.yaw).abs() <= options.goal_yaw_tolerance
+    {
+        out.report.epsilon = 1.0;
+        out.report.seconds = t0.elapsed().as_secs_f64();
+        return out;
+    }
+    let goal_radius = model.nominal_width / 2.0 + model.position + options.goal_tolerance;
+    let heuristic = DistanceToGoal::new(terrain, [goal.x, goal.y], goal_radius, params.step_over_height);
+    let (max_expansions, wall) = match options.budget {
+        Budget::Expansions { rate, wall_factor } => {
+            (options.max_expansions.min((deadline * rate).ceil() as u64).max(1), Some((t0, deadline * wall_factor)))
+        }
+        Budget::WallClock => (options.max_expansions, Some((t0, deadline))),
+    };
+    let mut graph = Graph::new(terrain, params, model, options, &heuristic, goal_region);
+    let mut roots = Vec::new();
+    for (support, other) in [(right, left), (left, right)] {
+        match graph.add_root(support, other) {
+            Ok(id) => roots.push(id),
+            Err(r) => {
+                out.failure = Some(
+                    Diagnostic::error(
+                        "E0403",
+                        format!("start pose invalid: {}", r.describe(params)),
+                        span,
+                        "planning from the stance before this statement",
+                    )
+                    .with_help("the stance this statement starts from does not stand on free, flat ground"),
+                );
+                out.report.seconds = t0.elapsed().as_secs_f64();
+                return out;
+            }
+        }
+    }
+    let stagnation = (planner == PlannerChoice::Auto).then_some(options.stagnation_expansions);
+    let mut stop;
+    let mut partial: Vec<(Foothold, f64)>;
+    let mut rrt_explored = Vec::new();
+    if planner == PlannerChoice::Rrt {
+        let r = run_rrt(&mut graph, &roots, max_expansions, wall, options, terrain, stance, goal, t0);
+        out.report.expansions = r.expansions;
+        stop = r.stop;
+        partial = r.closest.clone();
+        rrt_explored = r.explored.clone();
+        if let Some(path) = r.path {
+            out.steps = path;
+            out.report.cost = r.cost as f64;
+            out.first_solution = Some((r.expansions, t0.elapsed().as_secs_f64()));
+        }
+    } else {
+        let limits = Limits { max_expansions, wall, stagnation };
+        let res = ara_star(&mut graph, &roots, limits, t0);
+        out.report.expansions = graph.expansions;
+        out.first_solution = res.first_solution;
+        out.optimal_at = res.optimal_at;
+        stop = res.stop;
+        partial = graph.path(res.closest);
+        if let Some(g) = res.goal {
+            out.steps = graph.path(g);
+            out.report.cost = graph.nodes[g as usize].g as f64;
+            out.report.epsilon = res.epsilon;
+        } else if res.stop == Stop::Stagnated {
+            // auto: A* makes no progress (a local minimum or a narrow passage): hand over to RRT.
+            let left_over = max_expansions.saturating_sub(graph.expansions);
+            let mut fresh = Graph::new(terrain, params, model, options, &heuristic, goal_region);
+            let fresh_roots: Vec<u32> =
+                [(right, left), (left, right)].iter().filter_map(|(s, o)| fresh.add_root(*s, *o).ok()).collect();
+            let r = run_rrt(&mut fresh, &fresh_roots, left_over, wall, options, terrain, stance, goal, t0);
+            out.report.planner = "RRT";
+            out.report.expansions = graph.expansions + r.expansions;
+            stop = r.stop;
+            rrt_explored = r.explored.clone();
+            if r.closest.len() > partial.len() {
+                partial = r.closest.clone();
+            }
+            if let Some(path) = r.path {
+                out.steps = path;
+                out.report.cost = r.cost as f64;
+                out.first_solution = Some((out.report.expansions, t0.elapsed().as_secs_f64()));
+            }
+        }
+    }
+    out.memory_bytes = graph.memory_bytes() + heuristic.memory_bytes();
+    let every = (graph.nodes.len() / 4000).max(1);
+    out.explored = graph.nodes.iter().step_by(every).map(|n| [n.hold.x, n.hold.y]).collect();
+    out.explored.extend(rrt_explored);
+    out.report.seconds = t0.elapsed().as_secs_f64();
+    out.report.steps = out.steps.len();
+    if out.steps.is_empty() {
+        out.stuck = partial.last().map(|(h, _)| [h.x, h.y]).or(Some([mid.0, mid.1]));
+        let diag = match stop {
+            Stop::Budget | Stop::Stagnated | Stop::Optimal => {
+                let end = out.stuck.unwrap_or([mid.0, mid.1]);
+                let left_m = (end[0] - goal.x).hypot(end[1] - goal.y);
+                Diagnostic::error(
+                    "E0407",
+                    format!(
+                        "deadline reached after {} footsteps expanded: partial plan of {} steps ends {:.2} m from the goal",
+                        out.report.expansions,
+                        partial.len(),
+                        left_m
+                    ),
+                    span,
+                    format!("planning deadline {:.0} ms", deadline * 1000.0),
+                )
+                .with_help("raise the deadline, try `planner rrt`, or split the route with intermediate goals")
+            }
+            Stop::Exhausted => diagnose::exhausted(
+                terrain,
+                params,
+                [mid.0, mid.1],
+                [goal.x, goal.y],
+                out.report.expansions,
+                &graph.rejects,
+                span,
+            ),
+        };
+        out.steps = partial;
+        out.failure = Some(diag);
+    }
+    out
+}
+
+#[allow(clippy::too_many_arguments)]
+fn run_rrt(
+    graph: &mut Graph,
+    roots: &[u32],
+    max_expansions: u64,
+    wall: Option<(Instant, f64)>,
+    options: &PlanOptions,
+    terrain: &Terrain,
+    stance: [Foothold; 2],
+    goal: Pose2,
+    t0: Instant,
+) -> super::rrt::RrtResult {
+    let bounds = terrain.map.extent().unwrap_or_else(|| {
+        let xs = [stance[0].x, stance[1].x, goal.x];
+        let ys = [stance[0].y, stance[1].y, goal.y];
+        let f = |v: &[f64; 3], m: fn(f64, f64) -> f64, init: f64| v.iter().cloned().fold(init, m);
+        [
+            f(&xs, f64::min, f64::INFINITY) - 2.0,
+            f(&ys, f64::min, f64::INFINITY) - 2.0,
+            f(&xs, f64::max, f64::NEG_INFINITY) + 2.0,
+            f(&ys, f64::max, f64::NEG_INFINITY) + 2.0,
+        ]
+    });
+    let limits = Limits { max_expansions, wall, stagnation: None };
+    rrt(graph, roots, limits, options.seed, bounds, t0)
+}

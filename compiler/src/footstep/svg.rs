@@ -1,0 +1,4 @@
+//! placeholder replaced below
+pub fn plot_plan_svg() -> String {
+    String::new()
+}

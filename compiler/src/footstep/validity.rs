@@ -1,0 +1,281 @@
+//! Footstep validity on a height map.
+//!
+//! A foothold is valid when every cell the sole rectangle touches is standable and of one
+//! height within the flatness tolerance (the support height `z` is the highest of them), and no
+//! cell within the clearance margin around the sole is higher than `z` plus the tolerance. A
+//! cell "touches" the sole when its centre lies within the rectangle grown by the cell's
+//! half-extent projected on the sole axes, so every cell the rectangle overlaps is looked at.
+//!
+//! A step from support `F` that swings the other foot from `G` to `N` is valid when `N` is a
+//! valid foothold, the two soles at `F` and `N` keep `foot_gap` apart, the rise or drop
+//! `|z_N − z_F|` is at most the step height, and everything in the swing corridor (the swing
+//! sole's width along the straight path from `G` to `N`) is no higher than the step-over height
+//! above the higher of `z_G` and `z_N`.
+
+use super::params::FootstepParams;
+use crate::world::terrain::Terrain;
+use crate::world::{CellKind, WALL_MM};
+use language::ir::Foot;
+
+/// Why a foothold or step is not valid.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Reject {
+    /// Part of the sole is off the map or on unknown cells.
+    OffMap { x: f64, y: f64 },
+    /// Part of the sole is on an obstacle.
+    OnObstacle { x: f64, y: f64 },
+    /// The cells under the sole differ in height by more than the flatness tolerance (m).
+    Uneven { spread: f64 },
+    /// Something higher than the sole is within the clearance margin (m, its height above the sole).
+    TooClose { x: f64, y: f64, above: f64 },
+    /// The two soles would overlap or come closer than the foot gap.
+    FeetOverlap,
+    /// The new foothold is higher or lower than the support by more than the step height (m).
+    Rise { rise: f64 },
+    /// The swing would have to clear something this high above the higher endpoint (m).
+    SwingBlocked { x: f64, y: f64, above: f64 },
+    /// A step-change placement that lands on the support's own height.
+    NoHeightChange,
+}
+
+impl Reject {
+    /// Short phrase naming the constraint, for diagnostics.
+    pub fn describe(&self, params: &FootstepParams) -> String {
+        match *self {
+            Reject::OffMap { x, y } => format!("the sole leaves the known map at ({x:.2} m, {y:.2} m)"),
+            Reject::OnObstacle { x, y } => format!("the sole would rest on an obstacle at ({x:.2} m, {y:.2} m)"),
+            Reject::Uneven { spread } => format!(
+                "the ground under the sole is uneven by {:.1} cm (tolerance {:.1} cm)",
+                spread * 100.0,
+                params.flatness * 100.0
+            ),
+            Reject::TooClose { x, y, above } => format!(
+                "something {:.1} cm higher is within the {:.1} cm clearance of the sole at ({x:.2} m, {y:.2} m)",
+                above * 100.0,
+                params.clearance * 100.0
+            ),
+            Reject::FeetOverlap => {
+                format!("the soles would come closer than {:.1} cm to each other", params.foot_gap * 100.0)
+            }
+            Reject::Rise { rise } => format!(
+                "a rise of {:.1} cm is higher than the step height {:.1} cm",
+                rise.abs() * 100.0,
+                params.step_height * 100.0
+            ),
+            Reject::SwingBlocked { x, y, above } => format!(
+                "the swing would have to clear {:.1} cm at ({x:.2} m, {y:.2} m), more than the step-over height {:.1} cm",
+                above * 100.0,
+                params.step_over_height * 100.0
+            ),
+            Reject::NoHeightChange => "a step-change placement must land on another height".into(),
+        }
+    }
+}
+
+/// A sole rectangle in the world: ankle point, heading and the rectangle in the foot frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SoleRect {
+    pub x: f64,
+    pub y: f64,
+    pub yaw: f64,
+    /// `[x_min, x_max, y_min, y_max]` in the foot frame.
+    pub rect: [f64; 4],
+}
+
+impl SoleRect {
+    pub fn new(params: &FootstepParams, foot: Foot, x: f64, y: f64, yaw: f64) -> SoleRect {
+        SoleRect { x, y, yaw, rect: params.sole_rect(foot) }
+    }
+
+    /// World corners, counter-clockwise.
+    pub fn corners(&self) -> [[f64; 2]; 4] {
+        let (s, c) = self.yaw.sin_cos();
+        let r = self.rect;
+        [[r[0], r[2]], [r[1], r[2]], [r[1], r[3]], [r[0], r[3]]]
+            .map(|[lx, ly]| [self.x + c * lx - s * ly, self.y + s * lx + c * ly])
+    }
+}
+
+/// Whether two rectangles come closer than `gap` (separating-axis test on the rectangles grown
+/// by `gap / 2`).
+pub fn soles_too_close(a: &SoleRect, b: &SoleRect, gap: f64) -> bool {
+    let grow = |r: &SoleRect| SoleRect {
+        rect: [r.rect[0] - gap / 2.0, r.rect[1] + gap / 2.0, r.rect[2] - gap / 2.0, r.rect[3] + gap / 2.0],
+        ..*r
+    };
+    let (a, b) = (grow(a), grow(b));
+    let (ca, cb) = (a.corners(), b.corners());
+    for r in [&a, &b] {
+        let (s, c) = r.yaw.sin_cos();
+        for axis in [[c, s], [-s, c]] {
+            let proj = |pts: &[[f64; 2]; 4]| {
+                let v: Vec<f64> = pts.iter().map(|p| p[0] * axis[0] + p[1] * axis[1]).collect();
+                (v.iter().cloned().fold(f64::INFINITY, f64::min), v.iter().cloned().fold(f64::NEG_INFINITY, f64::max))
+            };
+            let (a0, a1) = proj(&ca);
+            let (b0, b1) = proj(&cb);
+            if a1 < b0 || b1 < a0 {
+                return false;
+            }
+        }
+    }
+    true
+}
+
+/// Radius around the ankle point that holds every cell the exact check looks at, for sizing
+/// the terrain windows (m).
+pub fn check_radius(params: &FootstepParams, resolution: f64) -> f64 {
+    let hx = params.sole_heel.max(params.sole_toe) + params.clearance + resolution;
+    let hy = params.sole_inner.max(params.sole_outer) + params.clearance + resolution;
+    hx.hypot(hy)
+}
+
+/// The support height (mm) of a foothold, or why it is not valid.
+pub fn foothold_height(
+    terrain: &Terrain,
+    params: &FootstepParams,
+    foot: Foot,
+    x: f64,
+    y: f64,
+    yaw: f64,
+) -> Result<i16, Reject> {
+    if let Some(z) = terrain.flat_window(x, y) {
+        return Ok(z);
+    }
+    foothold_height_exact(terrain, params, &SoleRect::new(params, foot, x, y, yaw))
+}
+
+/// The cell-by-cell check behind [`foothold_height`].
+pub fn foothold_height_exact(terrain: &Terrain, params: &FootstepParams, sole: &SoleRect) -> Result<i16, Reject> {
+    let map = terrain.map;
+    let tol = terrain.tol_mm as i32;
+    let res = map.resolution;
+    let (s, c) = sole.yaw.sin_cos();
+    let grow = 0.5 * res * (c.abs() + s.abs());
+    let r = sole.rect;
+    let m = params.clearance;
+    let (mut lo, mut hi) = (i32::MAX, i32::MIN);
+    let mut ring: Option<(i32, f64, f64)> = None;
+    // Cells whose centres lie in the grown outer rectangle, visited over its bounding box.
+    let outer = SoleRect { rect: [r[0] - m - grow, r[1] + m + grow, r[2] - m - grow, r[3] + m + grow], ..*sole };
+    let corners = outer.corners();
+    let (mut x0, mut y0, mut x1, mut y1) = (f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY);
+    for p in corners {
+        x0 = x0.min(p[0]);
+        y0 = y0.min(p[1]);
+        x1 = x1.max(p[0]);
+        y1 = y1.max(p[1]);
+    }
+    let ext = map.extent().unwrap_or([0.0; 4]);
+    if x0 < ext[0] || y0 < ext[1] || x1 > ext[2] || y1 > ext[3] {
+        return Err(Reject::OffMap { x: sole.x, y: sole.y });
+    }
+    let ix0 = ((x0 - map.origin[0]) / res).floor().max(0.0) as usize;
+    let iy0 = ((y0 - map.origin[1]) / res).floor().max(0.0) as usize;
+    let ix1 = (((x1 - map.origin[0]) / res).floor() as usize).min(map.nx - 1);
+    let iy1 = (((y1 - map.origin[1]) / res).floor() as usize).min(map.ny - 1);
+    for iy in iy0..=iy1 {
+        for ix in ix0..=ix1 {
+            let (cx, cy) = map.cell_center(ix, iy);
+            let (dx, dy) = (cx - sole.x, cy - sole.y);
+            let (lx, ly) = (c * dx + s * dy, -s * dx + c * dy);
+            let i = iy * map.nx + ix;
+            let (h, kind) = (map.height_mm[i] as i32, map.kind[i]);
+            let under = lx >= r[0] - grow && lx <= r[1] + grow && ly >= r[2] - grow && ly <= r[3] + grow;
+            if under {
+                match kind {
+                    CellKind::Standable => {}
+                    CellKind::Obstacle => return Err(Reject::OnObstacle { x: cx, y: cy }),
+                    CellKind::Unknown => return Err(Reject::OffMap { x: cx, y: cy }),
+                }
+                lo = lo.min(h);
+                hi = hi.max(h);
+            } else {
+                let inside_ring = lx >= r[0] - m - grow && lx <= r[1] + m + grow && ly >= r[2] - m - grow && ly <= r[3] + m + grow;
+                let h = if kind == CellKind::Unknown { WALL_MM as i32 } else { h };
+                if inside_ring && ring.is_none_or(|(best, _, _)| h > best) {
+                    ring = Some((h, cx, cy));
+                }
+            }
+        }
+    }
+    if hi == i32::MIN {
+        return Err(Reject::OffMap { x: sole.x, y: sole.y });
+    }
+    if hi - lo > tol {
+        return Err(Reject::Uneven { spread: (hi - lo) as f64 / 1000.0 });
+    }
+    if let Some((h, x, y)) = ring
+        && h > hi + tol
+    {
+        return Err(Reject::TooClose { x, y, above: (h - hi) as f64 / 1000.0 });
+    }
+    Ok(hi as i16)
+}
+
+/// The highest surface (mm) in the swing corridor from `(gx, gy)` to `(nx, ny)`, if the swing
+/// clears it: `Ok(highest)` or the blocking point. `z_top` is the higher endpoint height (mm).
+pub fn swing_clearance(
+    terrain: &Terrain,
+    params: &FootstepParams,
+    from: (f64, f64),
+    to: (f64, f64),
+    z_top: i16,
+) -> Result<i16, Reject> {
+    let map = terrain.map;
+    if !map.bounded {
+        return Ok(z_top);
+    }
+    let tol = terrain.tol_mm;
+    let (dx, dy) = (to.0 - from.0, to.1 - from.1);
+    let len = dx.hypot(dy);
+    let res = map.resolution;
+    // Fast path: the terrain windows along the path are no higher than the endpoints.
+    let n = (len / res).ceil().max(1.0) as usize;
+    let mut high = z_top;
+    let mut fast = true;
+    for i in 0..=n {
+        let t = i as f64 / n as f64;
+        let w = terrain.window_high(from.0 + t * dx, from.1 + t * dy);
+        if w > z_top.saturating_add(tol) {
+            fast = false;
+            break;
+        }
+        high = high.max(w);
+    }
+    if fast {
+        return Ok(high);
+    }
+    // Exact: cells whose centres lie in the corridor grown by the cell half-extent.
+    let half = params.sole_inner.max(params.sole_outer);
+    let (ux, uy) = if len > 1e-12 { (dx / len, dy / len) } else { (1.0, 0.0) };
+    let grow = 0.5 * res * (ux.abs() + uy.abs());
+    let mut best: Option<(i16, f64, f64)> = None;
+    let reach = half + grow;
+    let (x0, x1) = (from.0.min(to.0) - reach, from.0.max(to.0) + reach);
+    let (y0, y1) = (from.1.min(to.1) - reach, from.1.max(to.1) + reach);
+    let clampx = |v: f64| (((v - map.origin[0]) / res).floor().max(0.0) as usize).min(map.nx - 1);
+    let clampy = |v: f64| (((v - map.origin[1]) / res).floor().max(0.0) as usize).min(map.ny - 1);
+    for iy in clampy(y0)..=clampy(y1) {
+        for ix in clampx(x0)..=clampx(x1) {
+            let (cx, cy) = map.cell_center(ix, iy);
+            let (px, py) = (cx - from.0, cy - from.1);
+            let along = px * ux + py * uy;
+            let across = -px * uy + py * ux;
+            if along < -grow || along > len + grow || across.abs() > reach {
+                continue;
+            }
+            let i = iy * map.nx + ix;
+            let h = if map.kind[i] == CellKind::Unknown { WALL_MM } else { map.height_mm[i] };
+            if best.is_none_or(|(b, _, _)| h > b) {
+                best = Some((h, cx, cy));
+            }
+        }
+    }
+    let (h, x, y) = best.unwrap_or((z_top, from.0, from.1));
+    let above = h as i32 - z_top as i32;
+    if above > tol as i32 && above as f64 / 1000.0 > params.step_over_height + 1e-9 {
+        return Err(Reject::SwingBlocked { x, y, above: above as f64 / 1000.0 });
+    }
+    Ok(h.max(z_top))
+}
