@@ -13,19 +13,21 @@
 #   thbipc, thbip-simctl    this workspace, static (crt-static), in target/vm/
 #
 # Usage: tests/vm/run-vcan-e2e.sh [--probe-only] [--scenario FILE]
-#   --probe-only   boot the VM and prove vcan0 only (no workspace build): tests the VM machinery
-#   --scenario F   run guest script F instead of scenario-thbipc.sh
+#   --probe-only   no workspace build; boot the VM and prove vcan0 (or run --scenario without thbipc)
+#   --scenario F   run guest script F (busybox sh) instead of scenario-thbipc.sh
 # Environment (all optional):
 #   THBIPC_VM_CACHE       download cache (default <repo>/.cache/vm)
 #   THBIPC_VM_WORK        initramfs staging, static builds, VM output (default <repo>/target/vm)
 #   THBIPC_VM_BIN_DIR     directory with prebuilt static thbipc and thbip-simctl (skips the cargo build)
+#   THBIPC_VM_EXTRA_BINS  more static executables for the guest's /vm/bin (space-separated paths)
 #   THBIPC_VM_BUNDLE      bundle copied in as /vm/bundle.thb (default: simctl's fixture bundle)
 #   THBIPC_VM_RUN_ARGS    extra arguments for `thbipc run` (e.g. "--speed 0.5")
 #   THBIPC_VM_SIM_ARGS    extra arguments for `thbip-simctl serve` (e.g. "--sync-timeout-ms 200")
 #   THBIPC_VM_CASES       guest cases to run (default "nominal fault")
 #   THBIPC_VM_FAULT_INJECT  --inject value of the fault case (default lost-feedback:l_knee@1.0)
-#   THBIPC_VM_TIMEOUT     seconds the VM may run in all (default 170)
+#   THBIPC_VM_TIMEOUT     seconds the guest scenario may take (default 120); qemu is killed 60 s later
 #   THBIPC_VM_KERNEL_PKG  kernel package to use instead of what linux-image-amd64 depends on
+#   THBIPC_VM_QEMU        the qemu binary (default qemu-system-x86_64)
 #   THBIPC_VM_SMP, THBIPC_VM_MEM  vCPUs (default 2) and MiB (default 512)
 #
 # Exit status: 0 every case passed; 1 a case failed or the VM timed out (the test's fault);
@@ -38,7 +40,8 @@ here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 repo=$(cd "$here/../.." && pwd)
 cache=${THBIPC_VM_CACHE:-$repo/.cache/vm}
 work=${THBIPC_VM_WORK:-$repo/target/vm}
-timeout_s=${THBIPC_VM_TIMEOUT:-170}
+scenario_timeout=${THBIPC_VM_TIMEOUT:-120}
+timeout_s=$((scenario_timeout + 60)) # + boot (slow when the host is loaded) and shipping /out back
 smp=${THBIPC_VM_SMP:-2}
 mem=${THBIPC_VM_MEM:-512}
 target=x86_64-unknown-linux-gnu
@@ -51,7 +54,7 @@ readonly PINNED_BUSYBOX_URL=(removed)
 readonly PINNED_BUSYBOX_SHA256=3d3fdbe91d4660c873e14b092c213fe81c1da6362daa236eb25d0171eb108744
 
 probe_only=0
-scenario=$here/scenario-thbipc.sh
+scenario=
 while [ $# -gt 0 ]; do
     case $1 in
         --probe-only) probe_only=1 ;;
@@ -94,8 +97,9 @@ mkdir -p "$cache/debs" "$work"
 exec 9>"$cache/.lock"
 flock 9
 
-command -v qemu-system-x86_64 >/dev/null ||
-    no_vm "qemu-system-x86_64 not found (install it: apt-get update && apt-get install -y --no-install-recommends qemu-system-x86)"
+qemu=${THBIPC_VM_QEMU:-qemu-system-x86_64}
+command -v "$qemu" >/dev/null ||
+    no_vm "$qemu not found (install it: apt-get update && apt-get install -y --no-install-recommends qemu-system-x86)"
 
 # fetch_deb PACKAGE PINNED_URL PINNED_SHA256 -> prints the path of the .deb in the cache
 fetch_deb() {
@@ -147,30 +151,26 @@ extract_vmlinux() {
     return 1
 }
 
-# The generic flavour kernel that linux-image-amd64 currently depends on (not -cloud-, not -rt-).
+# The kernel: one extracted before wins (no network once cached), else the generic flavour that
+# linux-image-amd64 depends on now (not -cloud-, not -rt-: those have no vcan), else the pinned one.
 kernel_pkg=${THBIPC_VM_KERNEL_PKG:-}
 if [ -z "$kernel_pkg" ]; then
-    cached=$(ls "$cache/debs"/linux-image-*-amd64_*.deb 2>/dev/null | sort -V | tail -n 1 || true)
-    if [ -n "$cached" ]; then
-        kernel_pkg=$(basename "$cached" | sed 's/_.*//')
-    else
-        kernel_pkg=$(apt-cache depends linux-image-amd64 2>/dev/null |
-            sed -n 's/^ *Depends: \(linux-image-[0-9][0-9.]*-[0-9]*-amd64\)$/\1/p' | head -n 1 || true)
-        kernel_pkg=${kernel_pkg:-$PINNED_KERNEL_PKG}
-    fi
+    kernel_pkg=$(ls "$cache"/kernel/*/ok 2>/dev/null | sed 's|/ok$||; s|.*/||' | sort -V | tail -n 1 || true)
+fi
+if [ -z "$kernel_pkg" ]; then
+    kernel_pkg=$(apt-cache depends linux-image-amd64 2>/dev/null |
+        sed -n 's/^ *Depends: \(linux-image-[0-9][0-9.]*-[0-9]*-amd64\)$/\1/p' | head -n 1 || true)
+    kernel_pkg=${kernel_pkg:-$PINNED_KERNEL_PKG}
 fi
 case $kernel_pkg in
     *-cloud-* | *-rt-*) no_vm "$kernel_pkg has no vcan; use the generic linux-image-<ver>-amd64" ;;
 esac
 
-kernel_deb=$(fetch_deb "$kernel_pkg" "$PINNED_KERNEL_URL" "$PINNED_KERNEL_SHA256") ||
-    no_vm "cannot download the kernel package $kernel_pkg ($(tail -n 1 "$cache/debs/apt.err" 2>/dev/null); 'apt-get update' first?)"
-busybox_deb=$(fetch_deb busybox-static "$PINNED_BUSYBOX_URL" "$PINNED_BUSYBOX_SHA256") ||
-    no_vm "cannot download busybox-static ($(tail -n 1 "$cache/debs/apt.err" 2>/dev/null); 'apt-get update' first?)"
-
 # Kernel image and the four CAN modules, decompressed (busybox insmod reads plain .ko only).
-kdir=$cache/kernel/$(basename "$kernel_deb" .deb)
+kdir=$cache/kernel/$kernel_pkg
 if [ ! -f "$kdir/ok" ]; then
+    kernel_deb=$(fetch_deb "$kernel_pkg" "$PINNED_KERNEL_URL" "$PINNED_KERNEL_SHA256") ||
+        no_vm "cannot download the kernel package $kernel_pkg ($(tail -n 1 "$cache/debs/apt.err" 2>/dev/null); 'apt-get update' first?)"
     rm -rf "$kdir" && mkdir -p "$kdir/x" "$kdir/modules"
     dpkg-deb --fsys-tarfile "$kernel_deb" | tar -x -C "$kdir/x" --wildcards \
         './boot/vmlinuz-*' './lib/modules/*/kernel/net/can/can.ko*' './lib/modules/*/kernel/net/can/can-raw.ko*' \
@@ -190,11 +190,14 @@ if [ ! -f "$kdir/ok" ]; then
     done
     rm -rf "$kdir/x"
     extract_vmlinux "$kdir/vmlinuz" "$kdir/vmlinux" || rm -f "$kdir/vmlinux"
-    touch "$kdir/ok"
+    basename "$kernel_deb" >"$kdir/ok"
+    rm -f "$kernel_deb" # 70 MB, and everything needed from it is extracted
 fi
 # The uncompressed kernel boots through its PVH entry, skipping ~5 s of emulated decompression.
 kernel_image=$kdir/vmlinuz
 [ -s "$kdir/vmlinux" ] && [ "${THBIPC_VM_BZIMAGE:-0}" != 1 ] && kernel_image=$kdir/vmlinux
+busybox_deb=$(fetch_deb busybox-static "$PINNED_BUSYBOX_URL" "$PINNED_BUSYBOX_SHA256") ||
+    no_vm "cannot download busybox-static ($(tail -n 1 "$cache/debs/apt.err" 2>/dev/null); 'apt-get update' first?)"
 bbdir=$cache/busybox/$(basename "$busybox_deb" .deb)
 if [ ! -x "$bbdir/busybox" ]; then
     rm -rf "$bbdir" && mkdir -p "$bbdir/x"
@@ -204,7 +207,7 @@ if [ ! -x "$bbdir/busybox" ]; then
 fi
 busybox=$bbdir/busybox
 flock -u 9
-log "kernel $(basename "$kernel_deb") ($(basename "$kernel_image")), $(basename "$busybox_deb") ($(elapsed) s)"
+log "kernel $(cat "$kdir/ok") ($(basename "$kernel_image")), $(basename "$busybox_deb") ($(elapsed) s)"
 
 # ---------------------------------------------------------------------------------------------------
 # Static guest binaries.
@@ -216,6 +219,10 @@ if [ ! -x "$work/bin/can-probe" ] || [ "$here/can-probe.c" -nt "$work/bin/can-pr
 fi
 
 guest_bins=("$work/bin/can-probe")
+for f in ${THBIPC_VM_EXTRA_BINS:-}; do
+    [ -x "$f" ] || { echo "run-vcan-e2e: THBIPC_VM_EXTRA_BINS: $f is not an executable" >&2; exit $EXIT_USAGE; }
+    guest_bins+=("$f")
+done
 if [ $probe_only = 0 ]; then
     if [ -n "${THBIPC_VM_BIN_DIR:-}" ]; then
         bin_dir=$THBIPC_VM_BIN_DIR
@@ -254,9 +261,10 @@ cp "$kdir"/modules/*.ko "$root/lib/modules/"
 cp "$here/init" "$root/init"
 chmod 755 "$root/init"
 cp "${guest_bins[@]}" "$root/vm/bin/"
-if [ $probe_only = 1 ]; then
+if [ $probe_only = 1 ] && [ -z "$scenario" ]; then
     printf 'echo "probe-only: vcan0 works"\nexit 0\n' >"$root/vm/scenario.sh"
 else
+    scenario=${scenario:-$here/scenario-thbipc.sh}
     [ -f "$scenario" ] || { echo "run-vcan-e2e: no scenario $scenario" >&2; exit $EXIT_USAGE; }
     cp "$scenario" "$root/vm/scenario.sh"
 fi
@@ -264,8 +272,6 @@ if [ -n "${THBIPC_VM_BUNDLE:-}" ]; then
     [ -f "$THBIPC_VM_BUNDLE" ] || { echo "run-vcan-e2e: THBIPC_VM_BUNDLE=$THBIPC_VM_BUNDLE: no such file" >&2; exit $EXIT_USAGE; }
     cp "$THBIPC_VM_BUNDLE" "$root/vm/bundle.thb"
 fi
-# The scenario gets most of the VM's time; the rest is for boot and shipping /out back.
-scenario_timeout=$((timeout_s > 40 ? timeout_s - 25 : timeout_s * 2 / 3))
 {
     printf 'VM_IFACE=vcan0\n'
     printf 'VM_SCENARIO_TIMEOUT=%q\n' "$scenario_timeout"
@@ -285,9 +291,10 @@ out=$work/out
 rm -rf "$out"
 mkdir -p "$out"
 console=$out/console.log
+: >"$console"
 t_boot=$(date +%s.%N)
 set +e
-timeout -k 5 "$timeout_s" qemu-system-x86_64 \
+timeout -k 5 "$timeout_s" "$qemu" \
     -accel tcg -smp "$smp" -m "$mem" \
     -nodefaults -no-user-config -display none -no-reboot \
     -kernel "$kernel_image" -initrd "$initrd" \

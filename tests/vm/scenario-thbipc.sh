@@ -18,25 +18,19 @@ count_frames() {
     grep -cE "^\([0-9]+\.[0-9]+\) $iface [0-9A-Fa-f]{3,8}#" "$1" 2>/dev/null
 }
 
-# Wait until simctl has its CAN socket open (its receive filters appear in /proc/net/can/rcvlist_all),
-# so `thbipc run`'s precheck never races the controllers' start-up. Gives up after ~5 s.
+# Wait until simctl has a CAN socket bound (its receive filters appear in /proc/net/can/rcvlist_*,
+# and nothing else is on the bus now), so `thbipc run`'s precheck never races the controllers'
+# start-up. 1 if simctl died first; after ~5 s carry on anyway (the precheck has its own timeout).
 wait_for_listener() {
-    pid=$1
     i=0
     while [ $i -lt 50 ]; do
-        kill -0 "$pid" 2>/dev/null || return 1
-        if grep -q "$iface" /proc/net/can/rcvlist_all 2>/dev/null &&
-            ! grep -q "($iface: no entry)" /proc/net/can/rcvlist_all 2>/dev/null; then
-            return 0
-        fi
-        # Some kernels list filters per list file; any of them counts.
-        if cat /proc/net/can/rcvlist_* 2>/dev/null | grep -E "^ +$iface " >/dev/null; then
-            return 0
-        fi
+        kill -0 "$1" 2>/dev/null || return 1
+        cat /proc/net/can/rcvlist_* 2>/dev/null | grep -qE "^ +$iface +[0-9A-Fa-f]+ +[0-9A-Fa-f]+ " && return 0
         usleep 100000
         i=$((i + 1))
     done
-    return 0 # not visible (format differs): carry on, the precheck has its own timeout
+    echo "=== warning: no CAN receiver of thbip-simctl visible on $iface after 5 s"
+    return 0
 }
 
 pass() { echo "CASE $1: PASS"; }
