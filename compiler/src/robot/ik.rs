@@ -1,0 +1,214 @@
+//! Closed-form inverse kinematics of one 6-DOF leg, with Newton refinement.
+//!
+//! Target frame: the **ankle frame** = the foot link's frame (origin at the intersection of the
+//! ankle pitch and roll axes, axes along the sole: x forward, z up out of the sole). The sole's
+//! underside is `sole.ankle_height` below it along the foot's −z ([`super::Model::ankle_pose`]
+//! converts a foothold). Poses are world frame, m and rad.
+//!
+//! # Closed form
+//! The hip yaw/roll/pitch axes meet at the hip centre, the ankle pitch/roll axes meet at the
+//! ankle, and the leg is straight in the zero pose, so (Kajita et al., *Introduction to Humanoid
+//! Robotics*, §2.5, adapted to the yaw–roll–pitch hip order): with `r` = hip centre − ankle in
+//! the ankle frame, `D = |r|`, thigh `A`, shank `B`:
+//! - knee `q4 = acos((D² − A² − B²) / 2AB)` (≥ 0, bent backwards),
+//! - ankle roll `q6 = atan2(r_y, r_z)`,
+//! - ankle pitch `q5 = atan2(−A sin q4, A cos q4 + B) − atan2(r_x, √(r_y² + r_z²))`,
+//! - hip: `Rz(q1) Rx(q2) Ry(q3) = R_pelvisᵀ R_foot Rx(q6)ᵀ Ry(q4 + q5)ᵀ`, read off as ZXY angles.
+//!
+//! If the URDF geometry breaks the assumptions (offset axes), or the closed form's residual
+//! exceeds 1e-12, Newton iterations on the 6-D pose error with the leg Jacobian refine it.
+
+use super::JOINT_NAMES;
+use super::model::{Model, STRETCHED_KNEE_MARGIN, leg_joints};
+use language::ir::Foot;
+use nalgebra::{Isometry3, Matrix3, Matrix6, Rotation3, Translation3, UnitQuaternion, Vector3, Vector6};
+use std::f64::consts::PI;
+
+/// Why a foot pose cannot be reached.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum IkError {
+    /// The ankle is `distance` m from the hip centre; the leg reaches `reach` m.
+    Unreachable { distance: f64, reach: f64 },
+    /// The knee would be straighter than [`STRETCHED_KNEE_MARGIN`]: the leg Jacobian is
+    /// (nearly) singular there.
+    StretchedKnee { knee: f64 },
+    /// A joint would leave its URDF position limits (`value` in rad).
+    JointLimit { joint: &'static str, value: f64 },
+    /// Newton refinement did not converge (residual in m + rad).
+    NotConverged { residual: f64 },
+}
+
+impl std::fmt::Display for IkError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            IkError::Unreachable { distance, reach } => {
+                write!(f, "the ankle is {distance:.4} m from the hip but the leg reaches only {reach:.4} m")
+            }
+            IkError::StretchedKnee { knee } => {
+                write!(f, "the knee would be stretched ({knee:.4} rad < {STRETCHED_KNEE_MARGIN} rad), a singular pose")
+            }
+            IkError::JointLimit { joint, value } => {
+                write!(f, "joint `{joint}` would be at {value:.4} rad, outside its limits")
+            }
+            IkError::NotConverged { residual } => write!(f, "leg IK did not converge (residual {residual:.2e})"),
+        }
+    }
+}
+
+impl std::error::Error for IkError {}
+
+#[inline(always)]
+fn joint_rotation(model: &Model, b: usize, q: f64) -> Matrix3<f64> {
+    let t = &model.tree;
+    let (s, c) = q.sin_cos();
+    t.r0[b] + t.k1[b] * s + t.k2[b] * (1.0 - c)
+}
+
+/// Ankle-frame rotation and position of `foot`'s leg for joint angles `q` (hip yaw first).
+fn leg_chain(
+    model: &Model,
+    foot: Foot,
+    pelvis: &Isometry3<f64>,
+    q: &[f64; 6],
+    mut each: impl FnMut(usize, &Vector3<f64>, &Vector3<f64>),
+) -> (Matrix3<f64>, Vector3<f64>) {
+    let t = &model.tree;
+    let mut r = *pelvis.rotation.to_rotation_matrix().matrix();
+    let mut p = pelvis.translation.vector;
+    for (k, j) in leg_joints(foot).enumerate() {
+        let b = j + 1;
+        p += r * t.origin_pos[b];
+        each(k, &p, &(r * t.axis_parent[b]));
+        r *= joint_rotation(model, b, q[k]);
+    }
+    (r, p)
+}
+
+/// Forward kinematics of one leg: the ankle frame in the world for pelvis pose `pelvis` and the
+/// leg's joint angles `q` (hip yaw, hip roll, hip pitch, knee, ankle pitch, ankle roll; rad).
+pub fn leg_fk(model: &Model, foot: Foot, pelvis: &Isometry3<f64>, q: &[f64; 6]) -> Isometry3<f64> {
+    let (r, p) = leg_chain(model, foot, pelvis, q, |_, _, _| {});
+    Isometry3::from_parts(Translation3::from(p), UnitQuaternion::from_matrix(&r))
+}
+
+fn wrap(a: f64) -> f64 {
+    if a > PI {
+        a - 2.0 * PI
+    } else if a <= -PI {
+        a + 2.0 * PI
+    } else {
+        a
+    }
+}
+
+fn rx(a: f64) -> Matrix3<f64> {
+    let (s, c) = a.sin_cos();
+    Matrix3::new(1.0, 0.0, 0.0, 0.0, c, -s, 0.0, s, c)
+}
+
+fn ry(a: f64) -> Matrix3<f64> {
+    let (s, c) = a.sin_cos();
+    Matrix3::new(c, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c)
+}
+
+/// Joint angles (hip yaw, hip roll, hip pitch, knee, ankle pitch, ankle roll; rad) that put
+/// `foot`'s ankle frame at `ankle` (world) with the pelvis at `pelvis` (world). Closed form, then
+/// Newton refinement if needed; the result is within the URDF limits and the knee is bent at
+/// least [`STRETCHED_KNEE_MARGIN`]. No allocation.
+pub fn leg_ik(model: &Model, foot: Foot, pelvis: &Isometry3<f64>, ankle: &Isometry3<f64>) -> Result<[f64; 6], IkError> {
+    let leg = model.leg(foot);
+    let (a, b) = (leg.thigh, leg.shank);
+    let rp = *pelvis.rotation.to_rotation_matrix().matrix();
+    let rf = *ankle.rotation.to_rotation_matrix().matrix();
+    let pf = ankle.translation.vector;
+    let hip = pelvis.translation.vector + rp * leg.hip;
+    let r = rf.tr_mul(&(hip - pf));
+    let d = r.norm();
+    if !d.is_finite() {
+        return Err(IkError::NotConverged { residual: f64::NAN });
+    }
+    if d > a + b {
+        return Err(IkError::Unreachable { distance: d, reach: a + b });
+    }
+    let c4 = ((d * d - a * a - b * b) / (2.0 * a * b)).clamp(-1.0, 1.0);
+    let q4 = c4.acos();
+    let q6 = r.y.atan2(r.z);
+    let (s4, c4) = q4.sin_cos();
+    let q5 = (-a * s4).atan2(a * c4 + b) - r.x.atan2((r.y * r.y + r.z * r.z).sqrt());
+    let h = rp.tr_mul(&rf) * rx(q6).transpose() * ry(q4 + q5).transpose();
+    let q2 = h[(2, 1)].clamp(-1.0, 1.0).asin();
+    let q3 = (-h[(2, 0)]).atan2(h[(2, 2)]);
+    let q1 = (-h[(0, 1)]).atan2(h[(1, 1)]);
+    let mut q = [wrap(q1), wrap(q2), wrap(q3), q4, wrap(q5), wrap(q6)];
+
+    if !leg.closed_form_exact || pose_error(model, foot, pelvis, ankle, &q).norm() > 1e-12 {
+        newton(model, foot, pelvis, ankle, &mut q)?;
+    }
+    if q[3] < STRETCHED_KNEE_MARGIN {
+        return Err(IkError::StretchedKnee { knee: q[3] });
+    }
+    for (k, j) in leg_joints(foot).enumerate() {
+        let jm = &model.joints[j];
+        if q[k] < jm.lower - 1e-9 || q[k] > jm.upper + 1e-9 {
+            return Err(IkError::JointLimit { joint: JOINT_NAMES[j], value: q[k] });
+        }
+    }
+    Ok(q)
+}
+
+/// 6-D error (position m; rotation vector rad, world) from the leg's ankle frame to the target.
+fn pose_error(
+    model: &Model,
+    foot: Foot,
+    pelvis: &Isometry3<f64>,
+    target: &Isometry3<f64>,
+    q: &[f64; 6],
+) -> Vector6<f64> {
+    let (r, p) = leg_chain(model, foot, pelvis, q, |_, _, _| {});
+    let e_p = target.translation.vector - p;
+    let rt = target.rotation.to_rotation_matrix();
+    let e_r = (rt * Rotation3::from_matrix_unchecked(r).transpose()).scaled_axis();
+    Vector6::new(e_p.x, e_p.y, e_p.z, e_r.x, e_r.y, e_r.z)
+}
+
+fn newton(
+    model: &Model,
+    foot: Foot,
+    pelvis: &Isometry3<f64>,
+    target: &Isometry3<f64>,
+    q: &mut [f64; 6],
+) -> Result<(), IkError> {
+    let mut residual = f64::INFINITY;
+    for _ in 0..50 {
+        let mut origins = [Vector3::zeros(); 6];
+        let mut axes = [Vector3::zeros(); 6];
+        let (r, p) = leg_chain(model, foot, pelvis, q, |k, o, z| {
+            origins[k] = *o;
+            axes[k] = *z;
+        });
+        let e_p = target.translation.vector - p;
+        let e_r =
+            (target.rotation.to_rotation_matrix() * Rotation3::from_matrix_unchecked(r).transpose()).scaled_axis();
+        residual = e_p.norm() + e_r.norm();
+        if residual < 1e-13 {
+            return Ok(());
+        }
+        let mut jac = Matrix6::zeros();
+        for k in 0..6 {
+            let lin = axes[k].cross(&(p - origins[k]));
+            jac.fixed_view_mut::<3, 1>(0, k).copy_from(&lin);
+            jac.fixed_view_mut::<3, 1>(3, k).copy_from(&axes[k]);
+        }
+        let e = Vector6::new(e_p.x, e_p.y, e_p.z, e_r.x, e_r.y, e_r.z);
+        let Some(dq) = jac.lu().solve(&e) else {
+            return Err(IkError::StretchedKnee { knee: q[3] });
+        };
+        // Damp large steps so the iteration stays on the closed form's branch.
+        let step = dq.norm();
+        let scale = if step > 0.5 { 0.5 / step } else { 1.0 };
+        for k in 0..6 {
+            q[k] = wrap(q[k] + scale * dq[k]);
+        }
+    }
+    if residual < 1e-10 { Ok(()) } else { Err(IkError::NotConverged { residual }) }
+}
