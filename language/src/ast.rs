@@ -229,6 +229,8 @@ pub enum StmtKind {
     /// A line starting with a word that is no command; reported by the checker.
     Unknown {
         name: Ident,
+        /// The rest of the line as written (kept by the formatter).
+        rest: String,
     },
 }
 

@@ -55,7 +55,8 @@ const STDLIB_PREFIX: &str = "<stdlib>/";
 
 /// Check the file `root` of `db` (already added), loading what it `use`s into `db`.
 pub fn check_source(db: &mut SourceDb, root: FileId, fs: &dyn FileSystem) -> Checked {
-    let mut c = Checker { db, fs, diags: Vec::new(), files: Vec::new(), loaded: BTreeMap::new() };
+    let mut c =
+        Checker { db, fs, diags: Vec::new(), files: Vec::new(), loaded: BTreeMap::new(), gait_use_failed: false };
     let program = c.run(root);
     let mut diagnostics = std::mem::take(&mut c.diags);
     let mut seen = HashSet::new();
@@ -215,6 +216,8 @@ struct Checker<'a> {
     files: Vec<LoadedFile>,
     /// Module key → file (for diamonds and cycle detection).
     loaded: BTreeMap<String, FileId>,
+    /// The root's `use gait` could not be loaded (already reported; do not report the gait again).
+    gait_use_failed: bool,
 }
 
 /// Definitions visible to missions (all loaded files).
@@ -457,7 +460,11 @@ impl<'a> Checker<'a> {
                     _ => None,
                 })
             })
-            .filter(|n| defs.gaits.contains_key(&n.name) || !self.module_missing(n.span));
+            .filter(|n| {
+                let ok = defs.gaits.contains_key(&n.name) || !self.module_missing(n.span);
+                self.gait_use_failed |= !ok;
+                ok
+            });
 
         // `use gait X` / `use map X` must bring a definition of X.
         for f in files {
@@ -1482,7 +1489,7 @@ impl<'a> Checker<'a> {
         };
         let preset = self.preset(low, &preset_name, &mut Vec::new());
         if preset.is_none() && !low.defs.gaits.contains_key(&preset_name) {
-            if gait_name.is_none_or(|g| !self.module_missing(g.span)) {
+            if gait_name.is_none_or(|g| !self.module_missing(g.span)) && !self.gait_use_failed {
                 let mut d =
                     Diagnostic::error("E0106", format!("unknown gait `{preset_name}`"), preset_span, "not defined");
                 if let Some(s) = suggest::closest(&preset_name, low.defs.gaits.keys().map(String::as_str)) {
@@ -1823,7 +1830,7 @@ impl<'a> Checker<'a> {
                 self.call(low, s, name, args, env, state, ctx);
                 return;
             }
-            StmtKind::Unknown { name } => {
+            StmtKind::Unknown { name, .. } => {
                 let mut cands: Vec<&str> = COMMANDS.to_vec();
                 cands.extend(low.defs.routines.keys().map(String::as_str));
                 let mut d =

@@ -8,8 +8,10 @@
 pub mod ast;
 pub mod check;
 pub mod diagnostic;
+pub mod fmt;
 pub mod ir;
 pub mod parser;
+pub mod render;
 pub mod source;
 pub mod stdlib;
 pub mod suggest;

@@ -850,7 +850,8 @@ impl Builder<'_> {
             }
             Rule::unknown_stmt => {
                 let n = parts.iter().find(|q| q.as_rule() == Rule::ident)?;
-                StmtKind::Unknown { name: self.ident(n.clone()) }
+                let rest = parts.iter().find(|q| q.as_rule() == Rule::rest_of_line).map_or("", |r| r.as_str().trim());
+                StmtKind::Unknown { name: self.ident(n.clone()), rest: rest.to_string() }
             }
             _ => return None,
         };

@@ -1,5 +1,8 @@
 //! One module per subcommand. Each returns the process exit code.
 
+pub mod check;
+pub mod explain;
+pub mod fmt;
 pub mod run;
 
 use crate::Command;
@@ -11,6 +14,9 @@ pub const EXIT_USAGE: u8 = 2;
 pub fn dispatch(command: Command) -> u8 {
     match command {
         Command::Run(args) => run::run(args),
+        Command::Check { files, diag, .. } => check::run(&files, diag.format),
+        Command::Fmt { files, check } => fmt::run(&files, check),
+        Command::Explain { code } => explain::run(&code),
         _ => {
             eprintln!("thbipc: this subcommand is not built yet");
             EXIT_USAGE
