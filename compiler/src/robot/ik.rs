@@ -88,7 +88,10 @@ fn leg_chain(
 /// leg's joint angles `q` (hip yaw, hip roll, hip pitch, knee, ankle pitch, ankle roll; rad).
 pub fn leg_fk(model: &Model, foot: Foot, pelvis: &Isometry3<f64>, q: &[f64; 6]) -> Isometry3<f64> {
     let (r, p) = leg_chain(model, foot, pelvis, q, |_, _, _| {});
-    Isometry3::from_parts(Translation3::from(p), UnitQuaternion::from_matrix(&r))
+    Isometry3::from_parts(
+        Translation3::from(p),
+        UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(r)),
+    )
 }
 
 fn wrap(a: f64) -> f64 {
@@ -132,9 +135,15 @@ pub fn leg_ik(model: &Model, foot: Foot, pelvis: &Isometry3<f64>, ankle: &Isomet
     }
     let c4 = ((d * d - a * a - b * b) / (2.0 * a * b)).clamp(-1.0, 1.0);
     let q4 = c4.acos();
-    let q6 = r.y.atan2(r.z);
+    // Ankle roll on the branch |q6| ≤ π/2; the hip may then be "below" the ankle in the
+    // pitched foot frame (w_z < 0) when knee and ankle pitch are both large.
+    let (q6, w_z) = if r.z >= 0.0 {
+        (r.y.atan2(r.z), (r.y * r.y + r.z * r.z).sqrt())
+    } else {
+        ((-r.y).atan2(-r.z), -(r.y * r.y + r.z * r.z).sqrt())
+    };
     let (s4, c4) = q4.sin_cos();
-    let q5 = (-a * s4).atan2(a * c4 + b) - r.x.atan2((r.y * r.y + r.z * r.z).sqrt());
+    let q5 = (-a * s4).atan2(a * c4 + b) - r.x.atan2(w_z);
     let h = rp.tr_mul(&rf) * rx(q6).transpose() * ry(q4 + q5).transpose();
     let q2 = h[(2, 1)].clamp(-1.0, 1.0).asin();
     let q3 = (-h[(2, 0)]).atan2(h[(2, 2)]);
@@ -156,6 +165,32 @@ pub fn leg_ik(model: &Model, foot: Foot, pelvis: &Isometry3<f64>, ankle: &Isomet
     Ok(q)
 }
 
+/// The rotation vector (axis · angle, rad) of a rotation matrix; robust near the identity, where
+/// an `acos` of the trace loses half the digits or returns NaN.
+pub fn rotation_log(m: &Matrix3<f64>) -> Vector3<f64> {
+    // v = sin θ · axis, c = cos θ
+    let v = 0.5 * Vector3::new(m[(2, 1)] - m[(1, 2)], m[(0, 2)] - m[(2, 0)], m[(1, 0)] - m[(0, 1)]);
+    let s = v.norm();
+    let c = 0.5 * (m.trace() - 1.0);
+    if c > -0.5 {
+        // θ < 2π/3: θ / sin θ from atan2 (series near 0, where both vanish)
+        if s < 1e-6 {
+            return v * (1.0 + s * s / 6.0);
+        }
+        return v * (s.atan2(c) / s);
+    }
+    // θ near π: v is tiny and inaccurate; the axis comes from the symmetric part,
+    // (R + Rᵀ)/2 = c I + (1 − c) a aᵀ, its sign from v.
+    let sym = (m + m.transpose()) * 0.5;
+    let aat = (sym - Matrix3::identity() * c) / (1.0 - c);
+    let k = (0..3).max_by(|&i, &j| aat[(i, i)].total_cmp(&aat[(j, j)])).unwrap_or(0);
+    let mut axis: Vector3<f64> = aat.column(k) / aat[(k, k)].max(1e-300).sqrt();
+    if axis.dot(&v) < 0.0 {
+        axis = -axis;
+    }
+    axis.normalize() * s.atan2(c)
+}
+
 /// 6-D error (position m; rotation vector rad, world) from the leg's ankle frame to the target.
 fn pose_error(
     model: &Model,
@@ -166,8 +201,7 @@ fn pose_error(
 ) -> Vector6<f64> {
     let (r, p) = leg_chain(model, foot, pelvis, q, |_, _, _| {});
     let e_p = target.translation.vector - p;
-    let rt = target.rotation.to_rotation_matrix();
-    let e_r = (rt * Rotation3::from_matrix_unchecked(r).transpose()).scaled_axis();
+    let e_r = rotation_log(&(target.rotation.to_rotation_matrix().matrix() * r.transpose()));
     Vector6::new(e_p.x, e_p.y, e_p.z, e_r.x, e_r.y, e_r.z)
 }
 
@@ -187,8 +221,7 @@ fn newton(
             axes[k] = *z;
         });
         let e_p = target.translation.vector - p;
-        let e_r =
-            (target.rotation.to_rotation_matrix() * Rotation3::from_matrix_unchecked(r).transpose()).scaled_axis();
+        let e_r = rotation_log(&(target.rotation.to_rotation_matrix().matrix() * r.transpose()));
         residual = e_p.norm() + e_r.norm();
         if residual < 1e-13 {
             return Ok(());
