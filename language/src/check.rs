@@ -545,7 +545,14 @@ impl<'a> Checker<'a> {
     {
         if let Some(prev) = table.get(&name.name) {
             let prev_span = prev.name_span();
-            self.duplicate(what, name, prev_span);
+            // Point at the user's file rather than the stdlib when one of the two is there.
+            let in_stdlib = |s: Span| self.db.file(s.file).name.starts_with(STDLIB_PREFIX);
+            if in_stdlib(name.span) && !in_stdlib(prev_span) {
+                let prev_ident = ast::Ident { name: name.name.clone(), span: prev_span };
+                self.duplicate(what, &prev_ident, name.span);
+            } else {
+                self.duplicate(what, name, prev_span);
+            }
         } else {
             table.insert(name.name.clone(), def);
         }
@@ -570,6 +577,10 @@ impl<'a> Checker<'a> {
         match v {
             Value::Name(id) => {
                 if let Some(b) = env.get(&id.name) {
+                    // A parameter of an unknown type (already reported) fits anywhere.
+                    if b.kind == Kind::Word(&[]) {
+                        return Ok(Val::Sym);
+                    }
                     let ok = b.kind == want
                         || (want == Kind::TimeOrPercent
                             && matches!(b.kind, Kind::Quantity(Dim::Time) | Kind::Quantity(Dim::Percent)))
@@ -910,7 +921,9 @@ impl<'a> Checker<'a> {
             let (ss, ds, cs) = (span_of("single_support"), span_of("double_support"), span_of("cycle"));
             // Label the most recently written of the three as the primary.
             let mut spans = [(ss, "single support"), (ds, "double support"), (cs, "cycle")];
-            spans.sort_by_key(|(s, _)| (s.file, s.start));
+            // The most recent override is the primary; else the last written in the preset.
+            let rank = |s: Span| overrides.iter().rposition(|(_, _, o)| *o == s).map_or(0, |i| i + 1);
+            spans.sort_by_key(|(s, _)| (rank(*s), s.file, s.start));
             let (primary, pname) = spans[2];
             let mut d = Diagnostic::error(
                 "E0205",

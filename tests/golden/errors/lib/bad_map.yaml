@@ -1,0 +1,2 @@
+image: map.pgm
+origin: [0.0, 0.0, 0.0]
