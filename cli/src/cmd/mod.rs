@@ -3,6 +3,7 @@
 pub mod check;
 pub mod explain;
 pub mod fmt;
+pub mod robot;
 pub mod run;
 
 use crate::Command;
@@ -14,6 +15,7 @@ pub const EXIT_USAGE: u8 = 2;
 pub fn dispatch(command: Command) -> u8 {
     match command {
         Command::Run(args) => run::run(args),
+        Command::Robot { command } => robot::run(command),
         Command::Check { files, diag, .. } => check::run(&files, diag.format),
         Command::Fmt { files, check } => fmt::run(&files, check),
         Command::Explain { code } => explain::run(&code),
