@@ -21,10 +21,12 @@
 #   THBIPC_VM_BIN_DIR     directory with prebuilt static thbipc and thbip-simctl (skips the cargo build)
 #   THBIPC_VM_EXTRA_BINS  more static executables for the guest's /vm/bin (space-separated paths)
 #   THBIPC_VM_BUNDLE      bundle copied in as /vm/bundle.thb (default: simctl's fixture bundle)
-#   THBIPC_VM_RUN_ARGS    extra arguments for `thbipc run` (e.g. "--speed 0.5")
-#   THBIPC_VM_SIM_ARGS    extra arguments for `thbip-simctl serve` (e.g. "--sync-timeout-ms 200")
+#   THBIPC_VM_RUN_ARGS    extra arguments for `thbipc run` (default "--speed 0.5": TCG is slow and jittery)
+#   THBIPC_VM_SIM_ARGS    extra arguments for `thbip-simctl serve` (default "--sync-timeout-ms 200")
 #   THBIPC_VM_CASES       guest cases to run (default "nominal fault")
 #   THBIPC_VM_FAULT_INJECT  --inject value of the fault case (default lost-feedback:l_knee@1.0)
+#   THBIPC_VM_FAULT_EXPECT  text the fault case's controlled-stop line must hold (default "feedback lost")
+#   THBIPC_VM_WARMUP      1 (default): one `thbipc run --sim --no-sleep` first to warm TCG's code cache
 #   THBIPC_VM_TIMEOUT     seconds the guest scenario may take (default 120); qemu is killed 60 s later
 #   THBIPC_VM_KERNEL_PKG  kernel package to use instead of what linux-image-amd64 depends on
 #   THBIPC_VM_QEMU        the qemu binary (default qemu-system-x86_64)
@@ -275,10 +277,12 @@ fi
 {
     printf 'VM_IFACE=vcan0\n'
     printf 'VM_SCENARIO_TIMEOUT=%q\n' "$scenario_timeout"
-    printf 'VM_RUN_ARGS=%q\n' "${THBIPC_VM_RUN_ARGS:-}"
-    printf 'VM_SIM_ARGS=%q\n' "${THBIPC_VM_SIM_ARGS:-}"
+    printf 'VM_RUN_ARGS=%q\n' "${THBIPC_VM_RUN_ARGS---speed 0.5}"
+    printf 'VM_SIM_ARGS=%q\n' "${THBIPC_VM_SIM_ARGS---sync-timeout-ms 200}"
     printf 'VM_CASES=%q\n' "${THBIPC_VM_CASES:-nominal fault}"
     printf 'VM_FAULT_INJECT=%q\n' "${THBIPC_VM_FAULT_INJECT:-lost-feedback:l_knee@1.0}"
+    printf 'VM_FAULT_EXPECT=%q\n' "${THBIPC_VM_FAULT_EXPECT:-feedback lost}"
+    printf 'VM_WARMUP=%q\n' "${THBIPC_VM_WARMUP:-1}"
 } >"$root/vm/env"
 initrd=$work/initramfs.cpio
 (cd "$root" && find . | sort | "$busybox" cpio -o -H newc -R 0:0 >"$initrd" 2>/dev/null)

@@ -8,10 +8,11 @@
 # failed cases. Everything a case produced lands in /out/<case>/, which the host gets back.
 #
 # Settings from /vm/env (written by the host): VM_IFACE, VM_RUN_ARGS, VM_SIM_ARGS, VM_FAULT_INJECT,
-# VM_CASES. /vm/bundle.thb is used when the host supplied one, else simctl's fixture bundle.
+# VM_FAULT_EXPECT, VM_CASES, VM_WARMUP. /vm/bundle.thb is used when the host supplied one, else simctl's fixture bundle.
 
 failed=0
 iface=${VM_IFACE:-vcan0}
+fault_expect=${VM_FAULT_EXPECT:-feedback lost}
 
 # Lines of the form `(1700000000.000000) vcan0 080#0100` (candump -L).
 count_frames() {
@@ -46,6 +47,9 @@ show() { # file, lines
 }
 
 # run_case NAME EXPECTED_RUN_EXIT SIM_EXTRA_ARGS
+# A pass needs: the expected exit status, a `run summary:`, a candump -L log holding exactly the frames
+# the summary counts (sent + received, both > 0); for exit 0 every sample played, simctl exit 0 and no
+# fault; for a fault case FAULT shown and the controlled stop caused by `$fault_expect`.
 run_case() {
     name=$1
     want=$2
@@ -77,15 +81,35 @@ run_case() {
     echo "=== case $name: run exit $run_rc (want $want), simctl exit $sim_rc, $frames frames logged, run took $start..$end s uptime"
     sed -n '/^run summary:/,$p' "$dir/run.txt"
 
+    # From the summary: `samples played P/N` and `frames sent S, received R`.
+    played=$(sed -n 's/.*samples played \([0-9]*\)\/\([0-9]*\).*/\1 \2/p' "$dir/run.txt" | head -n 1)
+    sent=$(sed -n 's/.*frames sent \([0-9]*\), received \([0-9]*\).*/\1/p' "$dir/run.txt" | head -n 1)
+    received=$(sed -n 's/.*frames sent \([0-9]*\), received \([0-9]*\).*/\2/p' "$dir/run.txt" | head -n 1)
+    stop_line=$(grep -m 1 'fault at .*-> controlled stop' "$dir/run.txt")
+
     why=""
     [ "$run_rc" = "$want" ] || why="$why thbipc run exited $run_rc, expected $want;"
+    grep -q '^run summary:' "$dir/run.txt" || why="$why no 'run summary:' on stdout;"
     [ "$frames" -gt 0 ] || why="$why no candump -L frames in the --log file;"
+    if [ -n "$sent" ] && [ -n "$received" ]; then
+        [ "$sent" -gt 0 ] && [ "$received" -gt 0 ] || why="$why summary: sent $sent, received $received frames;"
+        # --log records every frame sent and received, so the log and the counters must agree.
+        [ "$frames" = $((sent + received)) ] || why="$why log has $frames frames, summary says $sent sent + $received received;"
+    else
+        why="$why no 'frames sent S, received R' in the summary;"
+    fi
     if [ "$want" = 0 ]; then
-        grep -q '^run summary:' "$dir/run.txt" || why="$why no 'run summary:' on stdout;"
+        set -- $played
+        [ $# = 2 ] && [ "$2" -gt 0 ] && [ "$1" = "$2" ] || why="$why not every sample played (${played:-no 'samples played' line});"
         [ "$sim_rc" = 0 ] || why="$why thbip-simctl exited $sim_rc, expected 0;"
+        [ -z "$stop_line" ] || why="$why a fault stopped it: $stop_line;"
     else
         cat "$dir/run.txt" "$dir/run.err" "$dir/run.log" 2>/dev/null | grep -q FAULT ||
             why="$why no FAULT in the run's output or log;"
+        case $stop_line in
+            *"$fault_expect"*) ;;
+            *) why="$why the controlled stop was not caused by '$fault_expect' (${stop_line:-no controlled-stop fault line});" ;;
+        esac
     fi
     if [ -z "$why" ]; then
         pass "$name"
@@ -109,6 +133,15 @@ else
     fi
 fi
 echo "=== bundle: $bundle ($(wc -c <"$bundle") bytes)"
+
+# Warm-up: under TCG the first execution of any code is translated first, which made the first cycles
+# of a cold `thbipc run` wake up tens of ms late (a deadline-miss fault). Translations are keyed by
+# the guest-physical page, so one run of the same binary on the in-process simulator (same player
+# code, no sleeping) makes the CAN run's first cycles as fast as its later ones.
+if [ "${VM_WARMUP:-1}" = 1 ]; then
+    thbipc run "$bundle" --sim --no-sleep >/out/warmup.txt 2>&1
+    echo "=== warm-up: thbipc run --sim --no-sleep exit $?"
+fi
 
 for c in ${VM_CASES:-nominal fault}; do
     case $c in
