@@ -4,6 +4,7 @@
 
 pub mod candump;
 pub mod clock;
+pub mod dbc;
 pub mod dryrun;
 pub mod fixture;
 pub mod fk;

@@ -146,6 +146,13 @@ impl fmt::Display for Summary {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let ending = match self.ending {
             Ending::Completed => "completed, holding the final posture".to_string(),
+            Ending::Fault(c @ (FaultCode::BusOff | FaultCode::TxQueueFull)) => {
+                format!(
+                    "FAULT ({}): nothing could be sent; the drives quick-stop and hold on their SYNC watchdog",
+                    c.name()
+                )
+            }
+            Ending::Fault(FaultCode::PrecheckFailed) => "FAULT (precheck failed): nothing moved".to_string(),
             Ending::Fault(c) => format!("FAULT ({}), controlled stop, holding", c.name()),
             Ending::Interrupted => "interrupted (Ctrl-C), controlled stop, holding".to_string(),
             Ending::DrivesDisabled => "interrupted twice: drives disabled".to_string(),
@@ -494,8 +501,8 @@ impl<'a> Player<'a> {
                     state = MasterState::Ramp;
                     let target = playable.q_at(0);
                     let s = (i + 1) as f64 / rn as f64;
-                    for j in 0..st.sp.len() {
-                        st.sp[j] = st.ramp_from[j] + (target[j] - st.ramp_from[j]) * s;
+                    for ((sp, &from), &to) in st.sp.iter_mut().zip(&st.ramp_from).zip(target) {
+                        *sp = from + (to - from) * s;
                     }
                     st.ramp_cycles += 1;
                     st.phase = if i + 1 >= rn { Phase::Play { k: 0 } } else { Phase::Ramp { n: rn, i: i + 1 } };
@@ -564,6 +571,10 @@ impl<'a> Player<'a> {
             if let Some((node, cmd)) = st.rx_cmd_pending.take()
                 && self.send(st, &protocol::encode_drive_cmd(node, cmd)).is_err()
             {
+                return st.ending;
+            }
+            let hb_every = (protocol::HEARTBEAT_PERIOD / st.period).round().max(1.0) as u64;
+            if st.cycle.is_multiple_of(hb_every) && self.send(st, &protocol::encode_master_heartbeat(state)).is_err() {
                 return st.ending;
             }
             let seq = st.cycle as u16;
@@ -734,8 +745,8 @@ impl<'a> Player<'a> {
                     }
                     st.error_frames += 1;
                     if class & CAN_ERR_BUSOFF != 0 {
-                        self.fault(st, FaultCode::BusOff, "the CAN controller reported bus-off".into(), 0, None);
                         st.bus_dead = true;
+                        self.fault(st, FaultCode::BusOff, "the CAN controller reported bus-off".into(), 0, None);
                     } else {
                         if st.now > st.error_window.0 + Duration::from_secs(1) {
                             st.error_window = (st.now, 0);
@@ -815,21 +826,19 @@ impl<'a> Player<'a> {
                     st.hb_state[i] = f.data[0];
                 }
             }
-            FrameKind::Emcy(node) if f.len >= 2 => {
-                if !matches!(st.phase, Phase::Precheck) {
-                    let (bits, state) = (f.data[0], f.data[1]);
-                    self.fault(
-                        st,
-                        FaultCode::DriveFault,
-                        format!(
-                            "{} EMCY: fault bits {bits:#04x}, state {:?}",
-                            protocol::node_name(node),
-                            DriveState::from_bits(state)
-                        ),
-                        node,
-                        None,
-                    );
-                }
+            FrameKind::Emcy(node) if f.len >= 2 && !matches!(st.phase, Phase::Precheck) => {
+                let (bits, state) = (f.data[0], f.data[1]);
+                self.fault(
+                    st,
+                    FaultCode::DriveFault,
+                    format!(
+                        "{} EMCY: fault bits {bits:#04x}, state {:?}",
+                        protocol::node_name(node),
+                        DriveState::from_bits(state)
+                    ),
+                    node,
+                    None,
+                );
             }
             _ => {}
         }

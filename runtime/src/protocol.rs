@@ -441,22 +441,25 @@ pub fn encode_event(event: EventCode, fault: FaultCode, node: u8, joint: u8, cyc
     Frame::new(ID_MASTER_EVENT, &[event as u8, fault as u8, node, joint, c[0], c[1], c[2], c[3]])
 }
 
-/// Three scaled axes, sequence low byte and a status byte (0 = valid).
-pub fn encode_triple(id: u16, v: [f64; 3], lsb: f64, seq: u16, status: u8) -> Frame {
-    let mut p = [0u8; 8];
+/// A DSP frame: three scaled axes (x, y, z), 6 bytes. Sampled at the SYNC it follows.
+pub fn encode_triple(id: u16, v: [f64; 3], lsb: f64) -> Frame {
+    let mut p = [0u8; 6];
     for k in 0..3 {
         p[2 * k..2 * k + 2].copy_from_slice(&scaled_i16(v[k], lsb).to_le_bytes());
     }
-    p[6] = seq as u8;
-    p[7] = status;
     Frame::new(id, &p)
 }
 
-pub fn decode_triple(f: &Frame, lsb: f64) -> Option<([f64; 3], u8, u8)> {
-    if f.len != 8 {
+pub fn decode_triple(f: &Frame, lsb: f64) -> Option<[f64; 3]> {
+    if f.len != 6 {
         return None;
     }
-    Some(([f.i16_at(0) as f64 * lsb, f.i16_at(1) as f64 * lsb, f.i16_at(2) as f64 * lsb], f.data[6], f.data[7]))
+    Some([f.i16_at(0) as f64 * lsb, f.i16_at(1) as f64 * lsb, f.i16_at(2) as f64 * lsb])
+}
+
+/// The master's heartbeat (`0x700`, every [`HEARTBEAT_PERIOD`]): its [`MasterState`].
+pub fn encode_master_heartbeat(state: MasterState) -> Frame {
+    Frame::new(HEARTBEAT_BASE, &[state as u8])
 }
 
 /// Bits on the wire of a standard data frame with `dlc` bytes under worst-case bit stuffing,
@@ -474,26 +477,32 @@ pub struct ScheduledFrame {
     pub id: u16,
     pub dlc: u8,
     pub sender: String,
-    /// false for the aperiodic slots budgeted once per cycle (one heartbeat, one master event).
-    pub cyclic: bool,
+}
+
+/// Frames sent at a fixed rate independent of the control cycle.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PeriodicFrame {
+    pub name: String,
+    pub count: u32,
+    pub dlc: u8,
+    pub rate_hz: f64,
 }
 
 pub fn node_name(node: u8) -> String {
     if node == DSP_NODE { "DSP".into() } else { format!("MC{node}") }
 }
 
-/// Every frame of one control cycle in bus order of sending: SYNC, setpoints, then the replies,
-/// plus the worst-case aperiodic traffic (one heartbeat and one master event per cycle).
+/// Every frame of one control cycle in the order of sending: SYNC, the setpoint groups, then the
+/// replies sampled at that SYNC (one feedback frame per node, four F/T and two IMU frames).
+/// Mirrors `compiler::verify::bus::CycleSchedule` (a test keeps the two equal).
 pub fn cycle_schedule(layout: &Layout) -> Vec<ScheduledFrame> {
-    let mut s =
-        vec![ScheduledFrame { name: "SYNC".into(), id: ID_SYNC, dlc: 6, sender: "MASTER".into(), cyclic: true }];
+    let mut s = vec![ScheduledFrame { name: "SYNC".into(), id: ID_SYNC, dlc: 6, sender: "MASTER".into() }];
     for c in &layout.setpoint {
         s.push(ScheduledFrame {
             name: format!("SETPOINT_G{}", c.index),
             id: c.id,
             dlc: 2 * c.count,
             sender: "MASTER".into(),
-            cyclic: true,
         });
     }
     for c in &layout.feedback {
@@ -502,7 +511,6 @@ pub fn cycle_schedule(layout: &Layout) -> Vec<ScheduledFrame> {
             id: c.id,
             dlc: 2 * c.count + 2,
             sender: node_name(c.node),
-            cyclic: true,
         });
     }
     for (name, id) in [
@@ -513,33 +521,33 @@ pub fn cycle_schedule(layout: &Layout) -> Vec<ScheduledFrame> {
         ("IMU_GYRO", ID_IMU_GYRO),
         ("IMU_ACCEL", ID_IMU_ACCEL),
     ] {
-        s.push(ScheduledFrame { name: name.into(), id, dlc: 8, sender: "DSP".into(), cyclic: true });
+        s.push(ScheduledFrame { name: name.into(), id, dlc: 6, sender: "DSP".into() });
     }
-    s.push(ScheduledFrame {
-        name: "HEARTBEAT (one node per cycle)".into(),
-        id: HEARTBEAT_BASE + layout.nodes[0] as u16,
-        dlc: 1,
-        sender: "any".into(),
-        cyclic: false,
-    });
-    s.push(ScheduledFrame {
-        name: "MASTER_EVENT".into(),
-        id: ID_MASTER_EVENT,
-        dlc: 8,
-        sender: "MASTER".into(),
-        cyclic: false,
-    });
     s
 }
 
-/// Worst-case bits of one control cycle.
+/// Heartbeats: every motion controller, the DSP and the master, 1 byte at 1 / [`HEARTBEAT_PERIOD`].
+/// (EMCY, DRIVE_CMD, MASTER_EVENT and ESTOP are sent on state changes only and are not budgeted.)
+pub fn periodic_schedule(layout: &Layout) -> Vec<PeriodicFrame> {
+    vec![PeriodicFrame {
+        name: "HEARTBEAT".into(),
+        count: layout.nodes.len() as u32 + 2,
+        dlc: 1,
+        rate_hz: 1.0 / HEARTBEAT_PERIOD,
+    }]
+}
+
+/// Worst-case bits of one control cycle's frames.
 pub fn bits_per_cycle(layout: &Layout) -> u32 {
     cycle_schedule(layout).iter().map(|f| frame_bits_worst(f.dlc)).sum()
 }
 
-/// Worst-case bus load of one cycle as a fraction of the bit rate.
+/// Worst-case bus load as a fraction of the bit rate: (cycle bits / period + periodic bits per
+/// second) / bit rate.
 pub fn bus_load(layout: &Layout, bitrate: u32, control_period: f64) -> f64 {
-    bits_per_cycle(layout) as f64 / (bitrate as f64 * control_period)
+    let periodic: f64 =
+        periodic_schedule(layout).iter().map(|f| (f.count * frame_bits_worst(f.dlc)) as f64 * f.rate_hz).sum();
+    (bits_per_cycle(layout) as f64 / control_period + periodic) / bitrate as f64
 }
 
 #[cfg(test)]

@@ -176,13 +176,13 @@ impl RobotSetup {
                 return Err(SetupError(format!("joint {}: sign must be +1 or -1", j.name)));
             }
             let limit = crate::protocol::ANGLE_LSB * i16::MAX as f64;
-            if !(j.lower < j.upper) || j.lower < -limit || j.upper > limit {
+            if j.lower.partial_cmp(&j.upper) != Some(std::cmp::Ordering::Less) || j.lower < -limit || j.upper > limit {
                 return Err(SetupError(format!(
                     "joint {}: limits [{}, {}] must be ordered and within the frame range ±{limit:.4} rad",
                     j.name, j.lower, j.upper
                 )));
             }
-            if !(j.velocity > 0.0) {
+            if j.velocity.is_nan() || j.velocity <= 0.0 {
                 return Err(SetupError(format!("joint {}: velocity limit must be positive", j.name)));
             }
             if self.joints[..i].iter().any(|o| o.name == j.name) {

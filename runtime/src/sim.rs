@@ -78,7 +78,7 @@ impl DspReference {
     }
 
     fn foot_position(&self, foot: char, t: f64) -> Option<(f64, f64)> {
-        self.footsteps.iter().filter(|f| f.0 == foot && f.3 <= t + 1e-9).last().map(|f| (f.1, f.2))
+        self.footsteps.iter().rfind(|f| f.0 == foot && f.3 <= t + 1e-9).map(|f| (f.1, f.2))
     }
 
     /// Share of the vertical load on the left foot at sample k: 1 or 0 in single support; in double
@@ -171,8 +171,6 @@ pub struct Firmware {
     injections: Vec<Injection>,
     dsp: Option<DspReference>,
     out: VecDeque<(Duration, Frame)>,
-    /// Sync counter seen last (echoed in the DSP frames).
-    last_seq: u16,
 }
 
 impl Firmware {
@@ -205,7 +203,6 @@ impl Firmware {
             injections: Vec::new(),
             dsp: None,
             out: VecDeque::new(),
-            last_seq: 0,
         };
         fw.measure();
         fw
@@ -393,7 +390,6 @@ impl Firmware {
     }
 
     fn on_sync(&mut self, seq: u16, sample: u32) {
-        self.last_seq = seq;
         let at = self.t + self.cfg.reply_latency;
         for idx in 0..self.nodes.len() {
             let node = self.nodes[idx].node;
@@ -440,11 +436,11 @@ impl Firmware {
             self.emit(at + delay, f);
         }
         if !self.node_silent(protocol::DSP_NODE) {
-            self.dsp_frames(seq, sample, at);
+            self.dsp_frames(sample, at);
         }
     }
 
-    fn dsp_frames(&mut self, seq: u16, sample: u32, at: Duration) {
+    fn dsp_frames(&mut self, sample: u32, at: Duration) {
         let (w, imu) = match &self.dsp {
             Some(d) if sample != protocol::NO_SAMPLE && (sample as usize) < d.com.len() => {
                 (d.foot_wrenches(sample as usize), d.imu(sample as usize))
@@ -457,12 +453,12 @@ impl Firmware {
         };
         use protocol::*;
         let frames = [
-            encode_triple(ID_FT_LEFT_FORCE, w[0], FORCE_LSB, seq, 0),
-            encode_triple(ID_FT_LEFT_TORQUE, w[1], TORQUE_LSB, seq, 0),
-            encode_triple(ID_FT_RIGHT_FORCE, w[2], FORCE_LSB, seq, 0),
-            encode_triple(ID_FT_RIGHT_TORQUE, w[3], TORQUE_LSB, seq, 0),
-            encode_triple(ID_IMU_GYRO, imu.0, GYRO_LSB, seq, 0),
-            encode_triple(ID_IMU_ACCEL, imu.1, ACCEL_LSB, seq, 0),
+            encode_triple(ID_FT_LEFT_FORCE, w[0], FORCE_LSB),
+            encode_triple(ID_FT_LEFT_TORQUE, w[1], TORQUE_LSB),
+            encode_triple(ID_FT_RIGHT_FORCE, w[2], FORCE_LSB),
+            encode_triple(ID_FT_RIGHT_TORQUE, w[3], TORQUE_LSB),
+            encode_triple(ID_IMU_GYRO, imu.0, GYRO_LSB),
+            encode_triple(ID_IMU_ACCEL, imu.1, ACCEL_LSB),
         ];
         for f in frames {
             self.emit(at, f);

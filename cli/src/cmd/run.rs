@@ -83,7 +83,8 @@ fn run_inner(args: RunArgs) -> Result<u8, RuntimeError> {
     if args.no_sleep && !args.sim {
         return Err(usage("--no-sleep needs --sim (a real bus runs in real time)"));
     }
-    if !(args.hold >= 0.0 && args.hold <= 60.0) || !(args.following_limit > 0.0) || !(args.start_tolerance > 0.0) {
+    let positive = |v: f64| v.is_finite() && v > 0.0;
+    if !(0.0..=60.0).contains(&args.hold) || !positive(args.following_limit) || !positive(args.start_tolerance) {
         return Err(usage("--hold must be in [0, 60] s; --following-limit and --start-tolerance positive"));
     }
     let robot = RobotSetup::from_stdlib(&args.robot).map_err(|e| usage(e.to_string()))?;
@@ -126,7 +127,7 @@ fn run_inner(args: RunArgs) -> Result<u8, RuntimeError> {
             }
             w.flush().map_err(|e| usage(format!("writing the log: {e}")))?;
         }
-        print!("{report}");
+        let _ = write!(std::io::stdout(), "{report}");
         return Ok(if report.ok() { 0 } else { 1 });
     }
 
@@ -164,7 +165,8 @@ fn run_inner(args: RunArgs) -> Result<u8, RuntimeError> {
         player = player.with_log(out, epoch);
     }
     let summary = player.run(&playable);
-    print!("{summary}");
+    // A closed stdout (e.g. `| head`) must not turn a finished run into a panic.
+    let _ = write!(std::io::stdout(), "{summary}");
     let _ = std::io::stdout().flush();
     Ok(summary.ending.exit_code())
 }
