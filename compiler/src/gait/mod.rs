@@ -2,3 +2,5 @@
 
 pub mod preview;
 pub mod spline;
+pub mod timeline;
+pub mod whole_body;

@@ -1,0 +1,726 @@
+//! Step 1 of the paper and the ZMP reference of Step 2: the phase table, both feet's trajectories
+//! (heel strike / toe-off or level soles), the ZMP reference through the support polygons and the
+//! ground height the CoM follows. Pure geometry and timing; no robot dynamics here.
+//!
+//! Timing of one step (Tab. 1): a double-support phase (DS, 0.6 s) in which the weight moves onto
+//! the stance foot while the swing foot rolls onto its toe, then single support (SS, 1.4 s) in
+//! which the swing foot travels; it lands on its heel and rolls flat during the next DS. One walking
+//! cycle = DS + SS = 2 s, 30 % double support. The swing foot's *planning duration* is the window
+//! from the start of its toe-off DS through SS to the end of its heel-roll DS: 0.6 + 1.4 + 0.6 =
+//! 2.6 s — the paper's "single-supporting phase and two double-supporting phases". Every foot
+//! motion starts and ends at rest (position, velocity and acceleration), so phase switches are C².
+
+use super::spline::{Curve, Pva, Quintic};
+use crate::bundle::Support;
+use crate::plan::{Action, Foot, Foothold, MotionPlan};
+use language::ir::{Gait, SoleMode};
+
+/// Sole rectangle in the foot frame (origin at the ankle axes, x forward, y to the left foot's left).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SoleGeometry {
+    /// Ankle → heel edge along −x (m).
+    pub heel: f64,
+    /// Ankle → toe edge along +x (m).
+    pub toe: f64,
+    /// Ankle → inner (medial) edge (m).
+    pub inner: f64,
+    /// Ankle → outer (lateral) edge (m).
+    pub outer: f64,
+    /// Sole underside → ankle axes (m).
+    pub ankle_height: f64,
+}
+
+impl SoleGeometry {
+    /// Lateral offsets (left edge, right edge) in the foot frame: y ∈ [−right, +left].
+    pub fn lateral(&self, foot: Foot) -> (f64, f64) {
+        match foot {
+            Foot::Left => (self.outer, self.inner),
+            Foot::Right => (self.inner, self.outer),
+        }
+    }
+
+    /// The sole's four corners in the foot frame, counter-clockwise from the heel-right corner.
+    pub fn corners(&self, foot: Foot) -> [[f64; 2]; 4] {
+        let (l, r) = self.lateral(foot);
+        [[-self.heel, -r], [self.toe, -r], [self.toe, l], [-self.heel, l]]
+    }
+
+    /// The sole's centre in the foot frame.
+    pub fn center(&self, foot: Foot) -> [f64; 2] {
+        let (l, r) = self.lateral(foot);
+        [(self.toe - self.heel) / 2.0, (l - r) / 2.0]
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PhaseKind {
+    /// Initial stand before the first motion, at rest.
+    Start,
+    Stand,
+    DoubleSupport,
+    SingleSupport,
+    /// Final weight transfer to both feet and settling, ends at rest.
+    Stop,
+    KickShift,
+    KickLift,
+    KickWindUp,
+    KickStrike,
+    KickRetract,
+    KickLower,
+    KickReturn,
+}
+
+impl PhaseKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            PhaseKind::Start => "start",
+            PhaseKind::Stand => "stand",
+            PhaseKind::DoubleSupport => "double_support",
+            PhaseKind::SingleSupport => "single_support",
+            PhaseKind::Stop => "stop",
+            PhaseKind::KickShift => "kick_shift",
+            PhaseKind::KickLift => "kick_lift",
+            PhaseKind::KickWindUp => "kick_wind_up",
+            PhaseKind::KickStrike => "kick_strike",
+            PhaseKind::KickRetract => "kick_retract",
+            PhaseKind::KickLower => "kick_lower",
+            PhaseKind::KickReturn => "kick_return",
+        }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Phase {
+    pub kind: PhaseKind,
+    pub t0: f64,
+    pub t1: f64,
+    pub support: Support,
+    /// Index into `Mission::statements`.
+    pub statement: usize,
+}
+
+/// How a sole touches the ground at an instant.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Contact {
+    Flat,
+    /// Rolling on the toe edge (heel up).
+    Toe,
+    /// Rolling on the heel edge (toe up).
+    Heel,
+    Air,
+}
+
+/// One foot at one instant: ankle position (world, m), sole yaw and pitch (rad; pitch > 0 = toe
+/// down), the contact, and the foothold it rests on or last left.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FootState {
+    pub ankle: [f64; 3],
+    pub yaw: f64,
+    pub pitch: f64,
+    pub contact: Contact,
+    pub foothold: Foothold,
+}
+
+/// A foot's motion from one foothold to the next (or a kick from and back to the same one).
+#[derive(Clone, Debug)]
+struct FootMove {
+    /// Planning window: toe-off start … heel roll end.
+    ta: f64,
+    tb: f64,
+    t_lift: f64,
+    t_land: f64,
+    from: Foothold,
+    to: Foothold,
+    pitch: [Quintic; 3],
+    /// Ankle x, y, z over `[t_lift, t_land]`.
+    path: [Curve; 3],
+    yaw: Quintic,
+}
+
+#[derive(Clone, Debug)]
+struct FootTrack {
+    start: Foothold,
+    moves: Vec<FootMove>,
+}
+
+/// Pivot offset of a roll along the foot's x (toe edge or heel edge).
+fn roll_ankle(foothold: &Foothold, sole: &SoleGeometry, pitch: f64) -> [f64; 3] {
+    let e = if pitch >= 0.0 { sole.toe } else { -sole.heel };
+    let h = sole.ankle_height;
+    let (s, c) = pitch.sin_cos();
+    let lx = -e * c + h * s + e;
+    let lz = e * s + h * c;
+    let (sy, cy) = foothold.yaw.sin_cos();
+    [foothold.x + cy * lx, foothold.y + sy * lx, foothold.z + lz]
+}
+
+impl FootTrack {
+    fn eval(&self, t: f64, sole: &SoleGeometry) -> FootState {
+        let rest = |f: Foothold| FootState {
+            ankle: [f.x, f.y, f.z + sole.ankle_height],
+            yaw: f.yaw,
+            pitch: 0.0,
+            contact: Contact::Flat,
+            foothold: f,
+        };
+        // Moves are few per foot and sorted; find the last one that started.
+        let idx = self.moves.partition_point(|m| m.ta <= t);
+        if idx == 0 {
+            return rest(self.start);
+        }
+        let m = &self.moves[idx - 1];
+        if t >= m.tb {
+            return rest(m.to);
+        }
+        if t < m.t_lift {
+            let pitch = m.pitch[0].eval(t).p;
+            return FootState {
+                ankle: roll_ankle(&m.from, sole, pitch),
+                yaw: m.from.yaw,
+                pitch,
+                contact: if pitch > 0.0 { Contact::Toe } else { Contact::Flat },
+                foothold: m.from,
+            };
+        }
+        if t >= m.t_land {
+            let pitch = m.pitch[2].eval(t).p;
+            return FootState {
+                ankle: roll_ankle(&m.to, sole, pitch),
+                yaw: m.to.yaw,
+                pitch,
+                contact: if pitch < 0.0 { Contact::Heel } else { Contact::Flat },
+                foothold: m.to,
+            };
+        }
+        FootState {
+            ankle: [m.path[0].eval(t).p, m.path[1].eval(t).p, m.path[2].eval(t).p],
+            yaw: m.yaw.eval(t).p,
+            pitch: m.pitch[1].eval(t).p,
+            contact: Contact::Air,
+            foothold: m.from,
+        }
+    }
+}
+
+/// A foothold record for the bundle: where and when each foot rests.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FootstepTiming {
+    pub foothold: Foothold,
+    pub t_touchdown: f64,
+    pub t_liftoff: f64,
+    /// Statement that placed the foot (the start pose: the first statement).
+    pub statement: usize,
+}
+
+/// The full timeline of a mission: phases, both feet, the ZMP reference and the ground height.
+#[derive(Clone, Debug)]
+pub struct Timeline {
+    pub dt: f64,
+    pub sample_count: usize,
+    pub phases: Vec<Phase>,
+    pub sole: SoleGeometry,
+    feet: [FootTrack; 2],
+    zmp_knots: Vec<(f64, [f64; 2])>,
+    ground_knots: Vec<(f64, f64)>,
+    /// Fraction (0..1) of the walking crouch in effect: 0 standing, 1 walking.
+    crouch_knots: Vec<(f64, f64)>,
+    pub footsteps: Vec<FootstepTiming>,
+    /// Every swing (and kick). Its planning window runs from the start of the DS before lift-off
+    /// to the end of the DS after touchdown (Tab. 1: 0.6 + 1.4 + 0.6 = 2.6 s).
+    pub swings: Vec<SwingRecord>,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SwingRecord {
+    pub statement: usize,
+    pub foot: Foot,
+    pub from: Foothold,
+    pub to: Foothold,
+    pub t_window_start: f64,
+    pub t_liftoff: f64,
+    pub t_touchdown: f64,
+    pub t_window_end: f64,
+    /// The other foot's foothold during the swing.
+    pub stance: Foothold,
+    pub obstacle_height: f64,
+    /// Planned lowest sole point at the top of the swing (world z, m).
+    pub apex_sole_z: f64,
+    pub kick: bool,
+}
+
+/// Timing problems found while laying out the phases (reported as E0513 on the gait span).
+#[derive(Clone, Debug, PartialEq)]
+pub struct TimingError {
+    pub statement: usize,
+    pub message: String,
+}
+
+/// Fixed timing of the start, stop and kick phases (s).
+/// As long as the preview horizon: the preview then sees a constant reference at t = 0 and the
+/// robot starts exactly at rest.
+pub const START_HOLD: f64 = 1.6;
+pub const STOP_HOLD: f64 = 1.2;
+pub const KICK_SHIFT: f64 = 1.0;
+pub const KICK_LIFT: f64 = 0.5;
+pub const KICK_WIND_UP: f64 = 0.5;
+pub const KICK_RETRACT: f64 = 0.5;
+pub const KICK_LOWER: f64 = 0.5;
+/// How far the sole's underside rises during a kick (m), winds back and reaches forward.
+pub const KICK_LIFT_HEIGHT: f64 = 0.04;
+pub const KICK_WIND_BACK: f64 = 0.05;
+pub const KICK_REACH: f64 = 0.08;
+
+/// Peak foot speed of a kick strike (m/s) for a strength in 0..=1.
+pub fn kick_speed(strength: f64) -> f64 {
+    0.3 + 0.9 * strength.clamp(0.0, 1.0)
+}
+
+/// Strike duration that reaches `kick_speed` over the strike distance with a minimum-jerk profile
+/// (peak speed of a rest-to-rest quintic = 1.875 · distance / duration).
+pub fn kick_strike_duration(strength: f64) -> f64 {
+    1.875 * (KICK_WIND_BACK + KICK_REACH) / kick_speed(strength)
+}
+
+/// Sole pitch of toe-off and heel strike for a forward step of `advance` metres (0.16 m → 0.15 rad).
+fn roll_pitch(advance: f64, mode: SoleMode) -> f64 {
+    match mode {
+        SoleMode::Level => 0.0,
+        SoleMode::HeelToe if advance > 0.05 => (0.15 * advance / 0.16).min(0.2),
+        SoleMode::HeelToe => 0.0,
+    }
+}
+
+fn round_to(t: f64, dt: f64) -> f64 {
+    (t / dt).round() * dt
+}
+
+fn foot_index(f: Foot) -> usize {
+    match f {
+        Foot::Left => 0,
+        Foot::Right => 1,
+    }
+}
+
+fn other(f: Foot) -> Foot {
+    match f {
+        Foot::Left => Foot::Right,
+        Foot::Right => Foot::Left,
+    }
+}
+
+/// ZMP target on a foothold: the sole centre shifted `forward` along the foot.
+fn zmp_on(f: &Foothold, sole: &SoleGeometry, forward: f64) -> [f64; 2] {
+    let c = sole.center(f.foot);
+    let (s, co) = f.yaw.sin_cos();
+    let lx = c[0] + forward;
+    [f.x + co * lx - s * c[1], f.y + s * lx + co * c[1]]
+}
+
+fn midpoint(a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
+    [(a[0] + b[0]) / 2.0, (a[1] + b[1]) / 2.0]
+}
+
+/// Unwraps `b` so it is within π of `a`.
+pub fn unwrap_near(a: f64, b: f64) -> f64 {
+    let mut d = (b - a) % std::f64::consts::TAU;
+    if d > std::f64::consts::PI {
+        d -= std::f64::consts::TAU;
+    } else if d < -std::f64::consts::PI {
+        d += std::f64::consts::TAU;
+    }
+    a + d
+}
+
+/// Lays out the phases of `plan`. `gaits[i]` is the gait of statement `i`.
+pub fn build(plan: &MotionPlan, gaits: &[&Gait], sole: &SoleGeometry, dt: f64) -> Result<Timeline, Vec<TimingError>> {
+    let mut errors = Vec::new();
+    let first_statement = plan.actions.first().map_or(0, |a| a.statement);
+    let last_statement = plan.actions.last().map_or(0, |a| a.statement);
+    let gait_of = |s: usize| gaits.get(s).or(gaits.first()).copied();
+    let mut phases: Vec<Phase> = Vec::new();
+    let mut feet =
+        [FootTrack { start: plan.start[0], moves: Vec::new() }, FootTrack { start: plan.start[1], moves: Vec::new() }];
+    let mut current = plan.start;
+    let mut footsteps = vec![
+        FootstepTiming { foothold: plan.start[0], t_touchdown: 0.0, t_liftoff: f64::NAN, statement: first_statement },
+        FootstepTiming { foothold: plan.start[1], t_touchdown: 0.0, t_liftoff: f64::NAN, statement: first_statement },
+    ];
+    // Index into `footsteps` of each foot's current foothold.
+    let mut resting = [0usize, 1usize];
+    let mut swings = Vec::new();
+    let mid = |c: &[Foothold; 2]| midpoint(zmp_on(&c[0], sole, 0.0), zmp_on(&c[1], sole, 0.0));
+    let mut zmp_knots: Vec<(f64, [f64; 2])> = vec![(0.0, mid(&current))];
+    let ground0 = (current[0].z + current[1].z) / 2.0;
+    let mut ground_knots: Vec<(f64, f64)> = vec![(0.0, ground0)];
+    let mut t = round_to(START_HOLD, dt);
+    phases.push(Phase { kind: PhaseKind::Start, t0: 0.0, t1: t, support: Support::Double, statement: first_statement });
+    zmp_knots.push((t, mid(&current)));
+    ground_knots.push((t, ground0));
+    // When each foot's last landing roll ends (to avoid overlapping rolls of the same foot).
+    let mut roll_free = [0.0f64; 2];
+
+    for (ai, pa) in plan.actions.iter().enumerate() {
+        let Some(g) = gait_of(pa.statement) else {
+            errors.push(TimingError { statement: pa.statement, message: "no gait for the statement".into() });
+            continue;
+        };
+        let ds = round_to(g.double_support, dt);
+        let ss = round_to(g.single_support, dt);
+        match &pa.action {
+            Action::Stand { duration } => {
+                let d = round_to(*duration, dt);
+                if d > 0.0 {
+                    let transfer = d.min(ds.max(dt));
+                    zmp_knots.push((t + transfer, mid(&current)));
+                    phases.push(Phase {
+                        kind: PhaseKind::Stand,
+                        t0: t,
+                        t1: t + d,
+                        support: Support::Double,
+                        statement: pa.statement,
+                    });
+                    t += d;
+                    zmp_knots.push((t, mid(&current)));
+                }
+            }
+            Action::Step { to, obstacle_height } => {
+                if !(ss > 0.0 && ds > 0.0) || (g.single_support + g.double_support - g.cycle).abs() > 1e-6 {
+                    errors.push(TimingError {
+                        statement: pa.statement,
+                        message: format!(
+                            "walking cycle {:.3} s must equal single support {:.3} s + double support {:.3} s, \
+                             each positive",
+                            g.cycle, g.single_support, g.double_support
+                        ),
+                    });
+                    continue;
+                }
+                let swing = to.foot;
+                let si = foot_index(swing);
+                let stance = current[foot_index(other(swing))];
+                let from = current[si];
+                // Advance of the step along the stance heading.
+                let (sy, cy) = stance.yaw.sin_cos();
+                let advance = (to.x - from.x) * cy + (to.y - from.y) * sy;
+                let level_step = (to.z - from.z).abs() < 0.01;
+                let pitch = if level_step { roll_pitch(advance, g.sole_mode) } else { 0.0 };
+                // Toe-off only if this foot's previous heel roll has finished by the DS start;
+                // heel strike only if the next motion is not this same foot stepping again.
+                let toe_pitch = if roll_free[si] <= t + 1e-9 { pitch } else { 0.0 };
+                let next_same_foot = matches!(
+                    plan.actions.get(ai + 1).map(|a| &a.action),
+                    Some(Action::Step { to: n, .. }) if n.foot == swing
+                );
+                let heel_pitch = if next_same_foot { 0.0 } else { pitch };
+                let t_ds = t;
+                let t_lift = t + ds;
+                let t_land = t_lift + ss;
+                // ZMP: onto the stance foot during DS, then heel → toe along it during SS.
+                let shift = if pitch > 0.0 { 0.01 } else { 0.0 };
+                zmp_knots.push((t_lift, zmp_on(&stance, sole, -shift)));
+                zmp_knots.push((t_land, zmp_on(&stance, sole, shift)));
+                // Ground height: the stance surface; drop early when stepping down.
+                ground_knots.push((t_lift, stance.z));
+                ground_knots.push((t_land, stance.z.min(to.z)));
+                phases.push(Phase {
+                    kind: PhaseKind::DoubleSupport,
+                    t0: t_ds,
+                    t1: t_lift,
+                    support: Support::Double,
+                    statement: pa.statement,
+                });
+                phases.push(Phase {
+                    kind: PhaseKind::SingleSupport,
+                    t0: t_lift,
+                    t1: t_land,
+                    support: if swing == Foot::Left { Support::Right } else { Support::Left },
+                    statement: pa.statement,
+                });
+                // Rolls take the third of each DS next to the swing: the landing foot is flat again
+                // before the trailing foot rises on its toe, which waits until the ZMP has left it
+                // (at 2/3 of the DS the minimum-jerk transfer is 79 % of the way over).
+                let half_ds = round_to(ds / 3.0, dt);
+                let ta = if toe_pitch > 0.0 { t_lift - half_ds } else { t_lift };
+                let tb = if heel_pitch > 0.0 { t_land + half_ds } else { t_land };
+                let lift_ankle = roll_ankle(&from, sole, toe_pitch);
+                let land_ankle = roll_ankle(to, sole, -heel_pitch);
+                let corner_drop = sole.toe.max(sole.heel) * toe_pitch.max(heel_pitch).sin();
+                let apex_sole =
+                    (from.z.max(to.z) + g.foot_lift).max(obstacle_height + g.foot_lift.min(0.02)) + corner_drop;
+                let apex = apex_sole + sole.ankle_height;
+                let tt = t_land - t_lift;
+                let path = [
+                    Curve::rest_through(&[(t_lift, lift_ankle[0]), (t_land, land_ankle[0])]),
+                    Curve::rest_through(&[(t_lift, lift_ankle[1]), (t_land, land_ankle[1])]),
+                    Curve::rest_through(&[
+                        (t_lift, lift_ankle[2]),
+                        (t_lift + 0.35 * tt, apex),
+                        (t_lift + 0.65 * tt, apex),
+                        (t_land, land_ankle[2]),
+                    ]),
+                ];
+                let to_yaw = unwrap_near(from.yaw, to.yaw);
+                let mv = FootMove {
+                    ta,
+                    tb,
+                    t_lift,
+                    t_land,
+                    from,
+                    to: Foothold { yaw: to_yaw, ..*to },
+                    pitch: [
+                        Quintic::rest_to_rest(ta.min(t_lift - dt), 0.0, t_lift, toe_pitch),
+                        Quintic::rest_to_rest(t_lift, toe_pitch, t_land, -heel_pitch),
+                        Quintic::rest_to_rest(t_land, -heel_pitch, tb.max(t_land + dt), 0.0),
+                    ],
+                    path,
+                    yaw: Quintic::rest_to_rest(t_lift, from.yaw, t_land, to_yaw),
+                };
+                feet[si].moves.push(mv);
+                roll_free[si] = tb;
+                swings.push(SwingRecord {
+                    statement: pa.statement,
+                    foot: swing,
+                    from,
+                    to: *to,
+                    t_window_start: t_ds,
+                    t_liftoff: t_lift,
+                    t_touchdown: t_land,
+                    t_window_end: t_land + ds,
+                    stance,
+                    obstacle_height: *obstacle_height,
+                    apex_sole_z: apex_sole - corner_drop,
+                    kick: false,
+                });
+                footsteps[resting[si]].t_liftoff = t_lift;
+                footsteps.push(FootstepTiming {
+                    foothold: *to,
+                    t_touchdown: t_land,
+                    t_liftoff: f64::NAN,
+                    statement: pa.statement,
+                });
+                resting[si] = footsteps.len() - 1;
+                current[si] = Foothold { yaw: to_yaw, ..*to };
+                t = t_land;
+            }
+            Action::Kick { foot, strength, direction } => {
+                let ki = foot_index(*foot);
+                let support = current[foot_index(other(*foot))];
+                let home = current[ki];
+                let t0 = t;
+                let durations = [
+                    (PhaseKind::KickShift, round_to(KICK_SHIFT.max(ds), dt), Support::Double),
+                    (PhaseKind::KickLift, round_to(KICK_LIFT, dt), Support::of_stance(other(*foot))),
+                    (PhaseKind::KickWindUp, round_to(KICK_WIND_UP, dt), Support::of_stance(other(*foot))),
+                    (
+                        PhaseKind::KickStrike,
+                        round_to(kick_strike_duration(*strength), dt).max(dt),
+                        Support::of_stance(other(*foot)),
+                    ),
+                    (PhaseKind::KickRetract, round_to(KICK_RETRACT, dt), Support::of_stance(other(*foot))),
+                    (PhaseKind::KickLower, round_to(KICK_LOWER, dt), Support::of_stance(other(*foot))),
+                    (PhaseKind::KickReturn, round_to(KICK_SHIFT.max(ds), dt), Support::Double),
+                ];
+                let mut bounds = vec![t0];
+                for (kind, d, sup) in durations {
+                    phases.push(Phase { kind, t0: t, t1: t + d, support: sup, statement: pa.statement });
+                    t += d;
+                    bounds.push(t);
+                }
+                let on_support = zmp_on(&support, sole, 0.0);
+                zmp_knots.push((bounds[1], on_support));
+                zmp_knots.push((bounds[6], on_support));
+                zmp_knots.push((bounds[7], mid(&current)));
+                ground_knots.push((bounds[1], support.z));
+                ground_knots.push((bounds[6], support.z));
+                // Kick path in the kick direction from the home foothold, C² through its knots.
+                let (sd, cd) = direction.sin_cos();
+                let h = sole.ankle_height;
+                let along = [0.0, 0.0, -KICK_WIND_BACK, KICK_REACH, 0.0, 0.0];
+                let up = [0.0, KICK_LIFT_HEIGHT, KICK_LIFT_HEIGHT + 0.01, KICK_LIFT_HEIGHT, KICK_LIFT_HEIGHT, 0.0];
+                let times = [bounds[1], bounds[2], bounds[3], bounds[4], bounds[5], bounds[6]];
+                let kx: Vec<(f64, f64)> = (0..6).map(|i| (times[i], home.x + cd * along[i])).collect();
+                let ky: Vec<(f64, f64)> = (0..6).map(|i| (times[i], home.y + sd * along[i])).collect();
+                let kz: Vec<(f64, f64)> = (0..6).map(|i| (times[i], home.z + h + up[i])).collect();
+                feet[ki].moves.push(FootMove {
+                    ta: bounds[1],
+                    tb: bounds[6],
+                    t_lift: bounds[1],
+                    t_land: bounds[6],
+                    from: home,
+                    to: home,
+                    pitch: [
+                        Quintic::rest_to_rest(bounds[1] - dt, 0.0, bounds[1], 0.0),
+                        Quintic::rest_to_rest(bounds[1], 0.0, bounds[6], 0.0),
+                        Quintic::rest_to_rest(bounds[6], 0.0, bounds[6] + dt, 0.0),
+                    ],
+                    path: [Curve::rest_through(&kx), Curve::rest_through(&ky), Curve::rest_through(&kz)],
+                    yaw: Quintic::rest_to_rest(bounds[1], home.yaw, bounds[6], home.yaw),
+                });
+                swings.push(SwingRecord {
+                    statement: pa.statement,
+                    foot: *foot,
+                    from: home,
+                    to: home,
+                    t_window_start: bounds[1],
+                    t_liftoff: bounds[1],
+                    t_touchdown: bounds[6],
+                    t_window_end: bounds[6],
+                    stance: support,
+                    obstacle_height: home.z,
+                    apex_sole_z: home.z + KICK_LIFT_HEIGHT,
+                    kick: true,
+                });
+                footsteps[resting[ki]].t_liftoff = bounds[1];
+                footsteps.push(FootstepTiming {
+                    foothold: home,
+                    t_touchdown: bounds[6],
+                    t_liftoff: f64::NAN,
+                    statement: pa.statement,
+                });
+                resting[ki] = footsteps.len() - 1;
+            }
+        }
+    }
+    // Stop: both feet, the ZMP back to the middle, the CoM settles.
+    let ds_last = gait_of(last_statement).map_or(0.6, |g| round_to(g.double_support, dt));
+    let t_stop = t;
+    let settle = round_to(STOP_HOLD, dt);
+    let ground_end = (current[0].z + current[1].z) / 2.0;
+    zmp_knots.push((t + ds_last, mid(&current)));
+    ground_knots.push((t + ds_last, ground_end));
+    t += ds_last + settle;
+    zmp_knots.push((t, mid(&current)));
+    ground_knots.push((t, ground_end));
+    phases.push(Phase {
+        kind: PhaseKind::Stop,
+        t0: t_stop,
+        t1: t,
+        support: Support::Double,
+        statement: last_statement,
+    });
+    if !errors.is_empty() {
+        return Err(errors);
+    }
+    let sample_count = (t / dt).round() as usize + 1;
+    for f in &mut footsteps {
+        if f.t_liftoff.is_nan() {
+            f.t_liftoff = t;
+        }
+    }
+    dedup_knots(&mut zmp_knots);
+    dedup_knots(&mut ground_knots);
+    let crouch_knots = vec![(0.0, 0.0), (round_to(START_HOLD, dt), 1.0), (t_stop + ds_last, 1.0), (t, 0.0)];
+    Ok(Timeline {
+        dt,
+        sample_count,
+        phases,
+        sole: *sole,
+        feet,
+        zmp_knots,
+        ground_knots,
+        crouch_knots,
+        footsteps,
+        swings,
+    })
+}
+
+fn dedup_knots<T>(k: &mut Vec<(f64, T)>) {
+    // Keep the last of knots at the same time so a segment never has zero length.
+    let mut out: Vec<(f64, T)> = Vec::with_capacity(k.len());
+    for item in k.drain(..) {
+        if let Some(last) = out.last()
+            && item.0 <= last.0 + 1e-9
+        {
+            out.pop();
+        }
+        out.push(item);
+    }
+    *k = out;
+}
+
+impl Support {
+    pub fn of_stance(stance: Foot) -> Support {
+        match stance {
+            Foot::Left => Support::Left,
+            Foot::Right => Support::Right,
+        }
+    }
+}
+
+impl Timeline {
+    pub fn time(&self, k: usize) -> f64 {
+        k as f64 * self.dt
+    }
+
+    pub fn duration(&self) -> f64 {
+        self.time(self.sample_count - 1)
+    }
+
+    /// Both feet at `t` (left, right).
+    pub fn feet(&self, t: f64) -> [FootState; 2] {
+        [self.feet[0].eval(t, &self.sole), self.feet[1].eval(t, &self.sole)]
+    }
+
+    /// Index of the phase active at `t` (the last one that started).
+    pub fn phase_at(&self, t: f64) -> usize {
+        self.phases.partition_point(|p| p.t0 <= t + 1e-9).saturating_sub(1)
+    }
+
+    /// Fills the ZMP reference (x, y per sample), rest-to-rest quintics between knots.
+    pub fn zmp_reference(&self, x: &mut Vec<f64>, y: &mut Vec<f64>) {
+        x.clear();
+        y.clear();
+        sample_knots(&self.zmp_knots, self.dt, self.sample_count, |v| {
+            x.push(v[0]);
+            y.push(v[1]);
+        });
+    }
+
+    /// The support-surface height the CoM height follows (m, per sample).
+    pub fn ground_height(&self, out: &mut Vec<Pva>) {
+        Self::sample_scalar(&self.ground_knots, self.dt, self.sample_count, out);
+    }
+
+    /// The walking crouch fraction per sample (0 standing → 1 walking, C² ramps in start/stop).
+    pub fn crouch(&self, out: &mut Vec<Pva>) {
+        Self::sample_scalar(&self.crouch_knots, self.dt, self.sample_count, out);
+    }
+
+    fn sample_scalar(knots: &[(f64, f64)], dt: f64, n: usize, out: &mut Vec<Pva>) {
+        out.clear();
+        let knots: Vec<(f64, [f64; 2])> = knots.iter().map(|&(t, z)| (t, [z, 0.0])).collect();
+        let mut seg = 0;
+        for k in 0..n {
+            let t = k as f64 * dt;
+            while seg + 1 < knots.len() && t > knots[seg + 1].0 {
+                seg += 1;
+            }
+            if seg + 1 >= knots.len() {
+                out.push(Pva::rest(knots[seg].1[0]));
+            } else {
+                let (t0, a) = knots[seg];
+                let (t1, b) = knots[seg + 1];
+                out.push(Quintic::rest_to_rest(t0, a[0], t1, b[0]).eval(t));
+            }
+        }
+    }
+}
+
+fn sample_knots(knots: &[(f64, [f64; 2])], dt: f64, n: usize, mut f: impl FnMut([f64; 2])) {
+    let mut seg = 0;
+    for k in 0..n {
+        let t = k as f64 * dt;
+        while seg + 1 < knots.len() && t > knots[seg + 1].0 {
+            seg += 1;
+        }
+        if seg + 1 >= knots.len() {
+            f(knots[seg].1);
+            continue;
+        }
+        let (t0, a) = knots[seg];
+        let (t1, b) = knots[seg + 1];
+        let qx = Quintic::rest_to_rest(t0, a[0], t1, b[0]).eval(t).p;
+        let qy = Quintic::rest_to_rest(t0, a[1], t1, b[1]).eval(t).p;
+        f([qx, qy]);
+    }
+}

@@ -1,0 +1,441 @@
+//! Steps 2 and 3 of the paper: the hip (pelvis) trajectory by ZMP preview control on the
+//! cart-table model, corrected with the full multibody ZMP, and every joint by the leg IK.
+//!
+//! 1. The cart-table preview controller tracks the ZMP reference → a CoM plan.
+//! 2. The pelvis is placed so the CoM follows the plan (standing CoM offset in the pelvis frame,
+//!    divided by the measured CoM-per-pelvis gain); its height follows the ground; its yaw is the
+//!    mean of the feet's yaws; it stays upright.
+//! 3. Legs by IK to the feet of the timeline, arms swing against the legs.
+//! 4. Velocities and accelerations by central differences of the sampled motion (so they are
+//!    exactly those of the motion the robot will play), then the full Newton–Euler ZMP.
+//! 5. The ZMP error `reference − multibody` goes through the same preview controller (a second
+//!    preview pass, Kajita 2003 §IV) and the result is added to the pelvis; steps 3–5 repeat until
+//!    the multibody ZMP tracks the reference within [`TRACKING_TOLERANCE`].
+
+use super::preview::{AxisTrajectory, PreviewGains, track};
+use super::spline::Pva;
+use super::timeline::{FootState, Timeline, unwrap_near};
+use crate::robot::{self, Acceleration, Config, Data, Foot, Model, NQ, Velocity};
+use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+
+/// Stop iterating when the multibody ZMP is within this of the reference everywhere (m).
+pub const TRACKING_TOLERANCE: f64 = 0.001;
+/// Largest number of multibody correction passes.
+pub const MAX_CORRECTIONS: usize = 8;
+/// Preview horizon (s).
+pub const PREVIEW_TIME: f64 = 1.6;
+/// Arm swing gain (rad of shoulder pitch per m of fore-aft foot separation in the pelvis frame).
+pub const ARM_SWING_GAIN: f64 = 1.5;
+
+/// A sampled whole-body motion. Index `k` is time `k · dt`. Joint order: [`robot::JOINT_NAMES`].
+#[derive(Clone, Debug, Default)]
+pub struct Motion {
+    pub dt: f64,
+    pub base: Vec<Isometry3<f64>>,
+    pub q: Vec<[f64; NQ]>,
+    pub base_vel: Vec<[Vector3<f64>; 2]>,
+    pub base_acc: Vec<[Vector3<f64>; 2]>,
+    pub qd: Vec<[f64; NQ]>,
+    pub qdd: Vec<[f64; NQ]>,
+    pub com: Vec<Vector3<f64>>,
+    /// Full-multibody ZMP on the support surface (m).
+    pub zmp: Vec<[f64; 2]>,
+    pub zmp_ref: Vec<[f64; 2]>,
+    /// Feet of the timeline per sample (left, right).
+    pub feet: Vec<[FootState; 2]>,
+    /// Max |multibody − reference| after each correction pass (m), first entry: no correction.
+    pub tracking_history: Vec<f64>,
+}
+
+impl Motion {
+    pub fn len(&self) -> usize {
+        self.q.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.q.is_empty()
+    }
+
+    pub fn config(&self, k: usize) -> Config {
+        Config { base: self.base[k], q: self.q[k] }
+    }
+
+    pub fn velocity(&self, k: usize) -> Velocity {
+        Velocity { linear: self.base_vel[k][0], angular: self.base_vel[k][1], qd: self.qd[k] }
+    }
+
+    pub fn acceleration(&self, k: usize) -> Acceleration {
+        Acceleration { linear: self.base_acc[k][0], angular: self.base_acc[k][1], qdd: self.qdd[k] }
+    }
+
+    /// Largest ZMP tracking error of the final motion (m).
+    pub fn max_tracking_error(&self) -> f64 {
+        self.zmp.iter().zip(&self.zmp_ref).map(|(z, r)| (z[0] - r[0]).hypot(z[1] - r[1])).fold(0.0, f64::max)
+    }
+}
+
+/// Why a motion could not be generated: the leg IK failed at `time` for `foot`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct IkFailure {
+    pub sample: usize,
+    pub foot: Foot,
+    pub message: String,
+    /// Ankle distance from the hip centre that was asked for, and the leg's reach (m).
+    pub distance: f64,
+    pub reach: f64,
+}
+
+/// Options of the whole-body generator; per-sample gait options come from the phase statements.
+pub struct WholeBodyOptions<'a> {
+    /// Arm swing on/off per sample's statement.
+    pub arm_swing: &'a dyn Fn(usize) -> bool,
+}
+
+/// Central differences with the ends clamped (`x_{-1} = x_0`, `x_n = x_{n-1}`):
+/// `v_k = (x_{k+1} − x_{k−1}) / 2dt`, `a_k = (x_{k+1} − 2x_k + x_{k−1}) / dt²`.
+pub fn central_difference(x: &[f64], dt: f64, k: usize) -> (f64, f64) {
+    let n = x.len();
+    let prev = x[k.saturating_sub(1)];
+    let next = x[(k + 1).min(n - 1)];
+    ((next - prev) / (2.0 * dt), (next - 2.0 * x[k] + prev) / (dt * dt))
+}
+
+/// Generates the whole-body motion for a timeline.
+pub fn generate(model: &Model, tl: &Timeline, options: &WholeBodyOptions) -> Result<Motion, IkFailure> {
+    let n = tl.sample_count;
+    let dt = tl.dt;
+    let mut data = Data::new(model);
+    // Standing posture: CoM offset from the pelvis, and the CoM height the cart-table uses.
+    let standing = model.standing_config();
+    robot::forward_kinematics(model, &mut data, &standing);
+    let com0 = data.com_total;
+    let pelvis0 = standing.base.translation.vector;
+    let com_offset = com0 - pelvis0;
+    let z_c = com0.z;
+    let gains = PreviewGains::standard(dt, z_c, PREVIEW_TIME);
+    let gain = com_per_pelvis_gain(model, &mut data, &standing).unwrap_or(1.0).clamp(0.3, 1.0);
+
+    let mut rx = Vec::with_capacity(n);
+    let mut ry = Vec::with_capacity(n);
+    tl.zmp_reference(&mut rx, &mut ry);
+    let mut ground: Vec<Pva> = Vec::with_capacity(n);
+    tl.ground_height(&mut ground);
+    // Walking crouch: lower the pelvis so the longest step stays within 96 % of the leg's reach
+    // with the hip at most 62 % of the way from the stance ankle to the swing target.
+    let reach = model.leg(Foot::Left).thigh + model.leg(Foot::Left).shank;
+    let hip_height = pelvis0.z + model.leg(Foot::Left).hip.z - model.config.sole.ankle_height;
+    let crouch_depth = tl
+        .swings
+        .iter()
+        .filter(|s| !s.kick)
+        .map(|s| {
+            let d = (s.to.x - s.stance.x).hypot(s.to.y - s.stance.y);
+            let allowed = ((0.96 * reach).powi(2) - (0.62 * d).powi(2)).max(0.0).sqrt();
+            (hip_height - allowed + (s.stance.z - s.to.z).max(0.0)).max(0.0)
+        })
+        .fold(0.0, f64::max);
+    let mut crouch: Vec<Pva> = Vec::with_capacity(n);
+    tl.crouch(&mut crouch);
+    let mut cx = AxisTrajectory::default();
+    let mut cy = AxisTrajectory::default();
+    track(&gains, &rx, rx[0], &mut cx);
+    track(&gains, &ry, ry[0], &mut cy);
+
+    let mut m = Motion {
+        dt,
+        base: Vec::with_capacity(n),
+        q: Vec::with_capacity(n),
+        base_vel: vec![[Vector3::zeros(); 2]; n],
+        base_acc: vec![[Vector3::zeros(); 2]; n],
+        qd: vec![[0.0; NQ]; n],
+        qdd: vec![[0.0; NQ]; n],
+        com: vec![Vector3::zeros(); n],
+        zmp: vec![[0.0; 2]; n],
+        zmp_ref: rx.iter().zip(&ry).map(|(&x, &y)| [x, y]).collect(),
+        feet: (0..n).map(|k| tl.feet(tl.time(k))).collect(),
+        tracking_history: Vec::new(),
+    };
+    // Pelvis yaw: mean of the feet's yaws, unwrapped along the motion.
+    let mut yaw = Vec::with_capacity(n);
+    let mut prev = 0.0;
+    for (k, f) in m.feet.iter().enumerate() {
+        let l = if k == 0 { f[0].yaw } else { unwrap_near(prev, f[0].yaw) };
+        let r = unwrap_near(l, f[1].yaw);
+        let y = (l + r) / 2.0;
+        prev = y;
+        yaw.push(y);
+    }
+    // Correction added to the CoM plan (m), per axis.
+    let mut corr_x = vec![0.0; n];
+    let mut corr_y = vec![0.0; n];
+    let mut ex = vec![0.0; n];
+    let mut ey = vec![0.0; n];
+    let mut dx = AxisTrajectory::default();
+    let mut dy = AxisTrajectory::default();
+    let mut best = f64::INFINITY;
+    let mut best_x = vec![0.0; n];
+    let mut best_y = vec![0.0; n];
+    let mut reverting = false;
+    for pass in 0..=MAX_CORRECTIONS + 1 {
+        m.base.clear();
+        m.q.clear();
+        for k in 0..n {
+            let rot = UnitQuaternion::from_euler_angles(0.0, 0.0, yaw[k]);
+            let off = rot * com_offset;
+            // Pelvis at the planned CoM minus the standing offset; the corrections are in ZMP terms and
+            // the pelvis moves the CoM by only `gain` per metre (the stance leg stays put).
+            let bx = cx.pos[k] - off.x + corr_x[k] / gain;
+            let by = cy.pos[k] - off.y + corr_y[k] / gain;
+            let bz = pelvis0.z + ground[k].p - crouch_depth * crouch[k].p;
+            let base = Isometry3::from_parts(Translation3::new(bx, by, bz), rot);
+            let q = whole_body_ik(model, &base, &m.feet[k], (options.arm_swing)(k)).map_err(|(foot, message)| {
+                let leg = model.leg(foot);
+                let hip = base * nalgebra::Point3::from(leg.hip);
+                let a = m.feet[k][foot_slot(foot)].ankle;
+                IkFailure {
+                    sample: k,
+                    foot,
+                    message,
+                    distance: (Vector3::new(a[0], a[1], a[2]) - hip.coords).norm(),
+                    reach: leg.thigh + leg.shank,
+                }
+            })?;
+            m.base.push(base);
+            m.q.push(q);
+        }
+        differentiate(&mut m);
+        let mut worst: f64 = 0.0;
+        for k in 0..n {
+            let cfg = m.config(k);
+            let (zmp, com) = multibody_zmp(model, &mut data, &cfg, &m.velocity(k), &m.acceleration(k), &m.feet[k]);
+            m.zmp[k] = zmp;
+            m.com[k] = com;
+            ex[k] = m.zmp_ref[k][0] - zmp[0];
+            ey[k] = m.zmp_ref[k][1] - zmp[1];
+            worst = worst.max(ex[k].hypot(ey[k]));
+        }
+        m.tracking_history.push(worst);
+        if reverting {
+            break;
+        }
+        if worst > best {
+            // The last correction made things worse: go back to the previous one and stop.
+            corr_x.copy_from_slice(&best_x);
+            corr_y.copy_from_slice(&best_y);
+            reverting = true;
+            continue;
+        }
+        best = worst;
+        best_x.copy_from_slice(&corr_x);
+        best_y.copy_from_slice(&corr_y);
+        if worst <= TRACKING_TOLERANCE || pass == MAX_CORRECTIONS {
+            break;
+        }
+        // Near the ends the robot stands still and the preview cannot act before t = 0: errors
+        // there (clamped differences, the correction's own start) are not corrected; the error
+        // is held at its value half a second in (a static offset, removed by a shift).
+        let edge = ((0.5 / dt) as usize).min(n / 2);
+        for k in 0..edge {
+            ex[k] = ex[edge];
+            ey[k] = ey[edge];
+            ex[n - 1 - k] = ex[n - 1 - edge];
+            ey[n - 1 - k] = ey[n - 1 - edge];
+        }
+        // The correction starts at rest at the initial (static) error: the robot stands still at
+        // t = 0, so a static offset is removed by a shift, not by a transient it cannot make.
+        track(&gains, &ex, ex[0], &mut dx);
+        track(&gains, &ey, ey[0], &mut dy);
+        for k in 0..n {
+            corr_x[k] += dx.pos[k];
+            corr_y[k] += dy.pos[k];
+        }
+    }
+    Ok(m)
+}
+
+fn foot_slot(f: Foot) -> usize {
+    match f {
+        Foot::Left => 0,
+        Foot::Right => 1,
+    }
+}
+
+/// Ankle-frame pose of a foot state: at the ankle, yaw then pitch (toe down positive).
+pub fn ankle_pose(f: &FootState) -> Isometry3<f64> {
+    let rot = UnitQuaternion::from_euler_angles(0.0, f.pitch, f.yaw);
+    Isometry3::from_parts(Translation3::new(f.ankle[0], f.ankle[1], f.ankle[2]), rot)
+}
+
+/// Joint angles for a pelvis pose and both feet; arms swing against the legs.
+pub fn whole_body_ik(
+    model: &Model,
+    base: &Isometry3<f64>,
+    feet: &[FootState; 2],
+    arm_swing: bool,
+) -> Result<[f64; NQ], (Foot, String)> {
+    let mut q = model.config.standing.q;
+    for foot in [Foot::Left, Foot::Right] {
+        let target = ankle_pose(&feet[foot_slot(foot)]);
+        let leg = match robot::leg_ik(model, foot, base, &target) {
+            Ok(leg) => leg,
+            // The robot IK's Newton stage measures rotation error through acos, which cannot go
+            // below ~1e-8; refine from the closed-form-free start with a precise error instead.
+            Err(robot::IkError::NotConverged { .. }) => refine_leg(model, foot, base, &target, &q)
+                .ok_or_else(|| (foot, "leg IK did not converge".to_string()))?,
+            Err(e) => return Err((foot, e.to_string())),
+        };
+        q[robot::leg_joints(foot)].copy_from_slice(&leg);
+    }
+    if arm_swing {
+        // Fore-aft separation of the ankles in the pelvis frame: left foot ahead → left arm back.
+        let inv = base.inverse();
+        let l = inv * nalgebra::Point3::from(feet[0].ankle);
+        let r = inv * nalgebra::Point3::from(feet[1].ankle);
+        let d = l.x - r.x;
+        let il = model.joint_index("l_shoulder_pitch").unwrap_or(12);
+        let ir = model.joint_index("r_shoulder_pitch").unwrap_or(13);
+        q[il] += ARM_SWING_GAIN * d;
+        q[ir] -= ARM_SWING_GAIN * d;
+    }
+    Ok(q)
+}
+
+/// Fills velocities and accelerations from the sampled positions (central differences).
+fn differentiate(m: &mut Motion) {
+    let n = m.len();
+    let dt = m.dt;
+    let idx = |k: isize| k.clamp(0, n as isize - 1) as usize;
+    for k in 0..n {
+        let (p, c, nx) = (idx(k as isize - 1), k, idx(k as isize + 1));
+        let (bp, bc, bn) = (m.base[p].translation.vector, m.base[c].translation.vector, m.base[nx].translation.vector);
+        m.base_vel[k][0] = (bn - bp) / (2.0 * dt);
+        m.base_acc[k][0] = (bn - 2.0 * bc + bp) / (dt * dt);
+        // Upright pelvis: the angular motion is the yaw rate about world z.
+        let (yp, yc, yn) = (yaw_of(&m.base[p]), yaw_of(&m.base[c]), yaw_of(&m.base[nx]));
+        let yp = unwrap_near(yc, yp);
+        let yn = unwrap_near(yc, yn);
+        m.base_vel[k][1] = Vector3::new(0.0, 0.0, (yn - yp) / (2.0 * dt));
+        m.base_acc[k][1] = Vector3::new(0.0, 0.0, (yn - 2.0 * yc + yp) / (dt * dt));
+        for j in 0..NQ {
+            let (qp, qc, qn) = (m.q[p][j], m.q[c][j], m.q[nx][j]);
+            m.qd[k][j] = (qn - qp) / (2.0 * dt);
+            m.qdd[k][j] = (qn - 2.0 * qc + qp) / (dt * dt);
+        }
+    }
+}
+
+pub fn yaw_of(iso: &Isometry3<f64>) -> f64 {
+    iso.rotation.euler_angles().2
+}
+
+/// How far the whole-body CoM moves per metre of pelvis motion with the feet held (standing).
+fn com_per_pelvis_gain(model: &Model, data: &mut Data, standing: &Config) -> Option<f64> {
+    let f = |base: &Isometry3<f64>, data: &mut Data| -> Option<f64> {
+        let feet = standing_feet(model, data, standing);
+        let mut q = standing.q;
+        for foot in [Foot::Left, Foot::Right] {
+            let leg = robot::leg_ik(model, foot, base, &feet[foot_slot(foot)]).ok()?;
+            q[robot::leg_joints(foot)].copy_from_slice(&leg);
+        }
+        robot::forward_kinematics(model, data, &Config { base: *base, q });
+        Some(data.com_total.x)
+    };
+    let h = 0.01;
+    let b0 = standing.base;
+    let b1 = Isometry3::from_parts(Translation3::new(h, 0.0, 0.0) * b0.translation, b0.rotation);
+    let c0 = f(&b0, data)?;
+    let c1 = f(&b1, data)?;
+    Some((c1 - c0) / h)
+}
+
+fn standing_feet(model: &Model, data: &mut Data, standing: &Config) -> [Isometry3<f64>; 2] {
+    robot::forward_kinematics(model, data, standing);
+    let l = robot::foot_body(Foot::Left);
+    let r = robot::foot_body(Foot::Right);
+    let pose = |b: usize, d: &Data| {
+        Isometry3::from_parts(Translation3::from(d.pos[b]), UnitQuaternion::from_matrix(&d.rot[b]))
+    };
+    [pose(l, data), pose(r, data)]
+}
+
+/// Multibody ZMP on the support surface and the whole-body CoM of one sample.
+pub fn multibody_zmp(
+    model: &Model,
+    data: &mut Data,
+    cfg: &Config,
+    v: &Velocity,
+    a: &Acceleration,
+    feet: &[FootState; 2],
+) -> ([f64; 2], Vector3<f64>) {
+    // The support surface: the height of the feet in contact (their mean in double support).
+    let surface = support_surface(feet);
+    let w = robot::dynamics::external_wrench(model, data, cfg, v, a);
+    // No vertical load cannot happen while walking (|a_z| ≪ g); fall back to the CoM projection.
+    let zmp =
+        robot::dynamics::zmp_of_wrench(model, &w, surface).map_or([data.com_total.x, data.com_total.y], |p| [p.x, p.y]);
+    (zmp, data.com_total)
+}
+
+/// Height of the ground plane the ZMP is taken on: the contact feet's surfaces.
+pub fn support_surface(feet: &[FootState; 2]) -> f64 {
+    use super::timeline::Contact;
+    let mut sum = 0.0;
+    let mut count = 0.0;
+    for f in feet {
+        if f.contact != Contact::Air {
+            sum += f.foothold.z;
+            count += 1.0;
+        }
+    }
+    if count > 0.0 { sum / count } else { feet[0].foothold.z.min(feet[1].foothold.z) }
+}
+
+/// Damped Newton on the leg's ankle pose from the standing leg angles in `q`, with the rotation
+/// error taken from the skew part of `R_target R_fkᵀ` (precise near zero) and a finite-difference
+/// Jacobian of [`robot::leg_fk`]. Returns angles within the joint limits, or `None`.
+fn refine_leg(
+    model: &Model,
+    foot: Foot,
+    base: &Isometry3<f64>,
+    target: &Isometry3<f64>,
+    q: &[f64; NQ],
+) -> Option<[f64; 6]> {
+    let range = robot::leg_joints(foot);
+    let mut x = [0.0; 6];
+    x.copy_from_slice(&q[range.clone()]);
+    let err = |x: &[f64; 6]| {
+        let fk = robot::leg_fk(model, foot, base, x);
+        let ep = target.translation.vector - fk.translation.vector;
+        let r = (target.rotation * fk.rotation.inverse()).to_rotation_matrix();
+        let m = r.matrix();
+        let er = Vector3::new(m[(2, 1)] - m[(1, 2)], m[(0, 2)] - m[(2, 0)], m[(1, 0)] - m[(0, 1)]) * 0.5;
+        nalgebra::Vector6::new(ep.x, ep.y, ep.z, er.x, er.y, er.z)
+    };
+    for _ in 0..60 {
+        let e = err(&x);
+        if e.norm() < 1e-11 {
+            let ok = range.clone().enumerate().all(|(i, j)| {
+                let jm = &model.joints[j];
+                x[i] >= jm.lower - 1e-9 && x[i] <= jm.upper + 1e-9
+            }) && x[3] >= robot::STRETCHED_KNEE_MARGIN;
+            return ok.then_some(x);
+        }
+        let mut jac = nalgebra::Matrix6::zeros();
+        let h = 1e-7;
+        for i in 0..6 {
+            let mut xp = x;
+            xp[i] += h;
+            let mut xm = x;
+            xm[i] -= h;
+            // err = target − fk, so d fk = −d err.
+            let col = (err(&xm) - err(&xp)) / (2.0 * h);
+            jac.set_column(i, &col);
+        }
+        let dx = jac.lu().solve(&e)?;
+        let scale = if dx.norm() > 0.3 { 0.3 / dx.norm() } else { 1.0 };
+        for i in 0..6 {
+            x[i] += scale * dx[i];
+        }
+    }
+    None
+}

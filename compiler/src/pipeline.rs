@@ -1,0 +1,265 @@
+//! The whole compiler behind `thbipc check/build/export`: map → footstep plan → gait → verify →
+//! bundle. Pure apart from reading the map files a mission names; deterministic.
+
+use crate::bundle::{
+    Bundle, FootstepRecord, Header, PhaseRecord, Provenance, Samples, SourceRef, StatementSummary, sha256_hex,
+};
+use crate::gait::timeline::{self, SoleGeometry, Timeline};
+use crate::gait::whole_body::{self, Motion, WholeBodyOptions};
+use crate::plan::{Foot, MotionPlan};
+use crate::robot::{JOINT_NAMES, Model};
+use crate::verify::{self, Report, bus::CycleSchedule, codes};
+use crate::world::GridMap;
+use language::ir::{Gait, Mission};
+use language::{Diagnostic, SourceDb, Span};
+use std::path::Path;
+
+/// What the caller tells the compiler beyond the mission.
+#[derive(Clone, Debug)]
+pub struct CompileOptions {
+    /// Written into the bundle's provenance.
+    pub thbipc_version: String,
+}
+
+impl Default for CompileOptions {
+    fn default() -> CompileOptions {
+        CompileOptions { thbipc_version: env!("CARGO_PKG_VERSION").to_string() }
+    }
+}
+
+/// A compiled, verified mission.
+#[derive(Clone, Debug)]
+pub struct Compiled {
+    pub bundle: Bundle,
+    pub plan: MotionPlan,
+    pub timeline: Timeline,
+    pub motion: Motion,
+    pub report: Report,
+    /// Warnings (errors reject the mission instead).
+    pub warnings: Vec<Diagnostic>,
+}
+
+/// Compiles `mission` (loaded from `db`): plans footsteps, generates and verifies the gait, and
+/// builds the bundle. Rejection returns every error found (and the warnings).
+pub fn compile(db: &SourceDb, mission: &Mission, options: &CompileOptions) -> Result<Compiled, Vec<Diagnostic>> {
+    let model = Model::load(&mission.robot).map_err(|e| vec![e.to_diagnostic(mission.robot_span)])?;
+    let map = match &mission.map {
+        Some(decl) => GridMap::from_decl(decl, &|p: &Path| std::fs::read(p)).map_err(|d| vec![d])?,
+        None => GridMap::flat(),
+    };
+    let params = crate::footstep::FootstepParams::from_model(&model);
+    let plan = crate::footstep::plan_mission(mission, &map, &params, &crate::footstep::PlanOptions::default())?;
+    compile_plan(db, &model, mission, &plan, &|x, y| map.height_at(x, y), options)
+}
+
+/// The gait, verification and bundle stages for a given footstep plan. `terrain(x, y)` is the
+/// map height (m).
+pub fn compile_plan(
+    db: &SourceDb,
+    model: &Model,
+    mission: &Mission,
+    plan: &MotionPlan,
+    terrain: &dyn Fn(f64, f64) -> f64,
+    options: &CompileOptions,
+) -> Result<Compiled, Vec<Diagnostic>> {
+    let (timeline, motion) = generate(model, mission, plan)?;
+    let schedule = CycleSchedule::from_config(&model.config);
+    let (report, diags) = verify::verify(model, mission, &timeline, &motion, &schedule, terrain);
+    let (errors, warnings): (Vec<Diagnostic>, Vec<Diagnostic>) = diags.into_iter().partition(|d| d.is_error());
+    if !errors.is_empty() {
+        let mut all = errors;
+        all.extend(warnings);
+        return Err(all);
+    }
+    let bundle = make_bundle(db, model, mission, &timeline, &motion, &report, options);
+    Ok(Compiled { bundle, plan: plan.clone(), timeline, motion, report, warnings })
+}
+
+/// Sole geometry of the robot config.
+pub fn sole_geometry(model: &Model) -> SoleGeometry {
+    let s = &model.config.sole;
+    SoleGeometry { heel: s.heel, toe: s.toe, inner: s.inner, outer: s.outer, ankle_height: s.ankle_height }
+}
+
+fn statement_span(mission: &Mission, st: usize) -> Span {
+    mission.statements.get(st).map_or(mission.span, |s| s.span)
+}
+
+/// Timeline and whole-body motion (no verification).
+pub fn generate(model: &Model, mission: &Mission, plan: &MotionPlan) -> Result<(Timeline, Motion), Vec<Diagnostic>> {
+    let gaits: Vec<&Gait> = if mission.statements.is_empty() {
+        vec![&mission.gait]
+    } else {
+        mission.statements.iter().map(|s| &s.gait).collect()
+    };
+    let dt = model.config.control_period;
+    let sole = sole_geometry(model);
+    let tl = timeline::build(plan, &gaits, &sole, dt).map_err(|errs| {
+        errs.into_iter()
+            .map(|e| {
+                let gait_span = mission.statements.get(e.statement).map_or(mission.gait.span, |s| s.gait.span);
+                Diagnostic::error(codes::GAIT_TIMING, e.message, statement_span(mission, e.statement), "in this motion")
+                    .with_related(gait_span, "gait timing set here")
+                    .with_help("set single_support + double_support = cycle (Tab. 1: 1.4 s + 0.6 s = 2 s)")
+            })
+            .collect::<Vec<_>>()
+    })?;
+    let arm = |k: usize| {
+        let st = tl.phases[tl.phase_at(k as f64 * dt)].statement;
+        gaits.get(st).or(gaits.first()).is_none_or(|g| g.arm_swing)
+    };
+    let motion = whole_body::generate(model, &tl, &WholeBodyOptions { arm_swing: &arm }).map_err(|f| {
+        let st = tl.phases[tl.phase_at(f.sample as f64 * dt)].statement;
+        let mut d = Diagnostic::error(
+            codes::IK_UNREACHABLE,
+            format!(
+                "the {:?} leg cannot reach its foot at t = {:.3} s: ankle {:.1} mm from the hip, leg reach {:.1} mm ({})",
+                f.foot,
+                f.sample as f64 * dt,
+                f.distance * 1000.0,
+                f.reach * 1000.0,
+                f.message
+            ),
+            statement_span(mission, st),
+            "this motion asks too much of the leg",
+        )
+        .with_help("use shorter steps (step_length), a smaller rise, or a longer double support");
+        if let Some(s) = mission.statements.get(st) {
+            for tr in &s.trace {
+                d = d.with_related(*tr, "expanded from here");
+            }
+        }
+        vec![d]
+    })?;
+    Ok((tl, motion))
+}
+
+fn source_ref(db: &SourceDb, span: Span) -> SourceRef {
+    let (line, column) = db.line_col(span);
+    SourceRef {
+        file: db.file(span.file).name.clone(),
+        start: span.start,
+        end: span.end,
+        line: line as u32,
+        column: column as u32,
+    }
+}
+
+fn foot_char(f: Foot) -> char {
+    match f {
+        Foot::Left => 'L',
+        Foot::Right => 'R',
+    }
+}
+
+/// SHA-256 of every stdlib file (path, NUL, contents, NUL), sorted by path.
+pub fn stdlib_sha256() -> String {
+    let files = language::stdlib::files();
+    let mut parts: Vec<&[u8]> = Vec::with_capacity(files.len() * 4);
+    for (p, c) in &files {
+        parts.push(p.as_bytes());
+        parts.push(b"\0");
+        parts.push(c);
+        parts.push(b"\0");
+    }
+    sha256_hex(&parts)
+}
+
+/// URDF joint names in URDF document order for a stdlib robot (for the CSV columns).
+pub fn urdf_joint_order(robot: &str) -> Option<Vec<String>> {
+    let text = language::stdlib::file(&format!("robots/{robot}/{robot}.urdf"))?;
+    let urdf = urdf_rs::read_from_string(text).ok()?;
+    Some(urdf.joints.iter().filter(|j| JOINT_NAMES.contains(&j.name.as_str())).map(|j| j.name.clone()).collect())
+}
+
+fn make_bundle(
+    db: &SourceDb,
+    model: &Model,
+    mission: &Mission,
+    tl: &Timeline,
+    m: &Motion,
+    report: &Report,
+    options: &CompileOptions,
+) -> Bundle {
+    let root = db.file(mission.span.file);
+    let provenance = Provenance {
+        thbipc_version: options.thbipc_version.clone(),
+        mission_name: mission.name.clone(),
+        mission_sha256: sha256_hex(&[root.text.as_bytes()]),
+        robot_sha256: model.description_sha256().to_string(),
+        stdlib_sha256: stdlib_sha256(),
+    };
+    let footsteps = tl
+        .footsteps
+        .iter()
+        .enumerate()
+        .map(|(i, f)| FootstepRecord {
+            index: i as u32,
+            foot: foot_char(f.foothold.foot),
+            x: f.foothold.x,
+            y: f.foothold.y,
+            z: f.foothold.z,
+            yaw: f.foothold.yaw,
+            t_touchdown: f.t_touchdown,
+            t_liftoff: f.t_liftoff,
+        })
+        .collect();
+    let phases = tl
+        .phases
+        .iter()
+        .map(|p| PhaseRecord {
+            kind: p.kind.name().to_string(),
+            t_start: p.t0,
+            t_end: p.t1,
+            support: p.support,
+            statement: p.statement as u32,
+            source: source_ref(db, statement_span(mission, p.statement)),
+        })
+        .collect();
+    let summary = report
+        .statements
+        .iter()
+        .map(|r| StatementSummary {
+            statement: r.statement as u32,
+            source: source_ref(db, statement_span(mission, r.statement)),
+            min_zmp_margin: r.min_zmp_margin,
+            peak_torque_ratio: r.peak_torque_ratio,
+            peak_velocity_ratio: r.peak_velocity_ratio,
+            bus_load: r.bus_load,
+        })
+        .collect();
+    let n = m.len();
+    let mut samples = Samples {
+        support: Vec::with_capacity(n),
+        base: Vec::with_capacity(n),
+        joints: Vec::with_capacity(n * JOINT_NAMES.len()),
+        com: Vec::with_capacity(n),
+        zmp: Vec::with_capacity(n),
+        zmp_ref: Vec::with_capacity(n),
+    };
+    for k in 0..n {
+        let t = k as f64 * m.dt;
+        samples.support.push(tl.phases[tl.phase_at(t)].support);
+        let b = &m.base[k];
+        let (roll, pitch, yaw) = b.rotation.euler_angles();
+        let p = b.translation.vector;
+        samples.base.push([p.x as f32, p.y as f32, p.z as f32, roll as f32, pitch as f32, yaw as f32]);
+        samples.joints.extend(m.q[k].iter().map(|&v| v as f32));
+        samples.com.push([m.com[k].x as f32, m.com[k].y as f32, m.com[k].z as f32]);
+        samples.zmp.push([m.zmp[k][0] as f32, m.zmp[k][1] as f32]);
+        samples.zmp_ref.push([m.zmp_ref[k][0] as f32, m.zmp_ref[k][1] as f32]);
+    }
+    Bundle {
+        header: Header {
+            provenance,
+            robot: mission.robot.clone(),
+            control_period: m.dt,
+            sample_count: n as u64,
+            joint_names: JOINT_NAMES.iter().map(|s| s.to_string()).collect(),
+            footsteps,
+            phases,
+            summary,
+        },
+        samples,
+    }
+}

@@ -1,0 +1,98 @@
+//! Shared fixtures of the gait tests and benchmark: a checked mission and a footstep plan built
+//! by hand (so the gait is tested independently of the parser and the planner).
+#![allow(dead_code)]
+
+use compiler::plan::{Action, Foot, Foothold, MotionPlan, PlannedAction};
+use language::ir::{Gait, Mission, Motion, Pose2, SoleMode, Statement};
+use language::{SourceDb, Span};
+
+/// The paper's Tab. 1 gait.
+pub fn tab1(span: Span) -> Gait {
+    Gait {
+        preset: "natural".into(),
+        step_length: 0.16,
+        step_width: 0.10,
+        cycle: 2.0,
+        single_support: 1.4,
+        double_support: 0.6,
+        foot_lift: 0.03,
+        sole_mode: SoleMode::HeelToe,
+        zmp_margin: 0.01,
+        max_turn_per_step: 0.35,
+        arm_swing: true,
+        span,
+    }
+}
+
+pub struct Fixture {
+    pub db: SourceDb,
+    pub mission: Mission,
+    pub plan: MotionPlan,
+}
+
+/// A straight walk of `steps` steps of `step` m (the last step brings the feet together), in a
+/// mission whose source has one line per statement.
+pub fn straight_walk(steps: usize, step: f64, gait: impl Fn(Span) -> Gait) -> Fixture {
+    let mut db = SourceDb::new();
+    let text = format!(
+        "use robot thbip2\nuse gait natural\nmission test start (0 m, 0 m) facing 0 deg {{\n  walk {:.2} m\n  stand 1 s\n}}\n",
+        steps as f64 * step
+    );
+    let file = db.add("test.walk", text.clone());
+    let line_span = |needle: &str| {
+        let start = text.find(needle).expect("needle");
+        Span::new(file, start, start + needle.len())
+    };
+    let walk_span = line_span(&format!("walk {:.2} m", steps as f64 * step));
+    let stand_span = line_span("stand 1 s");
+    let g = gait(line_span("use gait natural"));
+    let mission = Mission {
+        name: "test".into(),
+        robot: "thbip2".into(),
+        robot_span: line_span("use robot thbip2"),
+        map: None,
+        start: Pose2::default(),
+        gait: g.clone(),
+        statements: vec![
+            Statement {
+                motion: Motion::Walk { distance: steps as f64 * step, direction: 0.0 },
+                gait: g.clone(),
+                span: walk_span,
+                trace: vec![],
+            },
+            Statement { motion: Motion::Stand { duration: 1.0 }, gait: g.clone(), span: stand_span, trace: vec![] },
+        ],
+        span: line_span("mission test"),
+    };
+    let half = g.step_width / 2.0;
+    let start = [
+        Foothold { foot: Foot::Left, x: 0.0, y: half, z: 0.0, yaw: 0.0 },
+        Foothold { foot: Foot::Right, x: 0.0, y: -half, z: 0.0, yaw: 0.0 },
+    ];
+    let mut actions = Vec::new();
+    let mut x = [0.0, 0.0];
+    for i in 0..steps {
+        let foot = if i % 2 == 0 { Foot::Left } else { Foot::Right };
+        let fi = i % 2;
+        // Alternate feet; each step moves the swing foot `step` ahead of the stance foot,
+        // the first step only half a step ahead... i.e. steady state: `2·step` per swing.
+        let target = if i == 0 { step } else { x[1 - fi] + step };
+        x[fi] = target;
+        let y = if foot == Foot::Left { half } else { -half };
+        actions.push(PlannedAction {
+            action: Action::Step { to: Foothold { foot, x: target, y, z: 0.0, yaw: 0.0 }, obstacle_height: 0.0 },
+            statement: 0,
+        });
+    }
+    // Close the stance: the trailing foot comes beside the leading one.
+    let lead = if x[0] >= x[1] { 0 } else { 1 };
+    let trail = 1 - lead;
+    let foot = if trail == 0 { Foot::Left } else { Foot::Right };
+    let y = if foot == Foot::Left { half } else { -half };
+    actions.push(PlannedAction {
+        action: Action::Step { to: Foothold { foot, x: x[lead], y, z: 0.0, yaw: 0.0 }, obstacle_height: 0.0 },
+        statement: 0,
+    });
+    actions.push(PlannedAction { action: Action::Stand { duration: 1.0 }, statement: 1 });
+    Fixture { db, mission, plan: MotionPlan { start, actions, navigation: vec![] } }
+}
