@@ -4,6 +4,7 @@
 pub mod bundle;
 pub mod footstep;
 pub mod gait;
+pub mod pipeline;
 pub mod plan;
 pub mod robot;
 pub mod verify;
