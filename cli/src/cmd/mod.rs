@@ -1,8 +1,11 @@
 //! One module per subcommand. Each returns the process exit code.
 
+pub mod build;
 pub mod check;
 pub mod explain;
+pub mod export;
 pub mod fmt;
+pub mod inspect;
 pub mod robot;
 pub mod run;
 
@@ -18,6 +21,11 @@ pub fn dispatch(command: Command) -> u8 {
         Command::Robot { command } => robot::run(command),
         Command::Check { files, diag, .. } => check::run(&files, diag.format),
         Command::Fmt { files, check } => fmt::run(&files, check),
+        Command::Build { file, output, diag } => build::run(&file, &output, diag.format),
+        Command::Inspect { bundle } => inspect::inspect(&bundle),
+        Command::Export { input, csv, footsteps, diag } => {
+            export::export(&input, csv.as_deref(), footsteps.as_deref(), diag.format)
+        }
         Command::Explain { code } => explain::run(&code),
         _ => {
             eprintln!("thbipc: this subcommand is not built yet");

@@ -130,8 +130,12 @@ pub fn track(g: &PreviewGains, reference: &[f64], x0: f64, out: &mut AxisTraject
     if m == 0 {
         return;
     }
-    let last = reference[m - 1];
-    let at = |k: usize| if k < m { reference[k] } else { last };
+    // Work relative to the first reference value: the truncated preview gains balance the state
+    // feedback only to ~1e-3 (Σ G_d ≈ −G_x[0]), which at a position of metres would start a still
+    // robot drifting; relative to its start a constant reference gives exactly zero jerk.
+    let origin = reference[0];
+    let last = reference[m - 1] - origin;
+    let at = |k: usize| if k < m { reference[k] - origin } else { last };
     // Feed-forward terms, computed backwards with the sliding window (marching forwards would
     // need (A_cᵀ)⁻¹, which is unstable).
     let mut ff = vec![0.0; m];
@@ -146,15 +150,15 @@ pub fn track(g: &PreviewGains, reference: &[f64], x0: f64, out: &mut AxisTraject
         sk = g.x0 * at(k + 1) + g.act * (sk - g.tail * at(k + 1 + g.n));
         ff[k] = (g.kb * sk)[0];
     }
-    let mut x = Vector3::new(x0, 0.0, 0.0);
+    let mut x = Vector3::new(x0 - origin, 0.0, 0.0);
     let mut err_sum = 0.0;
     for (k, ffk) in ff.iter().enumerate() {
         let p = (g.c * x)[0];
-        out.pos.push(x[0]);
+        out.pos.push(x[0] + origin);
         out.vel.push(x[1]);
         out.acc.push(x[2]);
-        out.zmp.push(p);
-        err_sum += p - reference[k];
+        out.zmp.push(p + origin);
+        err_sum += p - (reference[k] - origin);
         let u = -g.gi * err_sum - (g.gx * x)[0] - ffk;
         x = g.a * x + g.b * u;
     }

@@ -245,6 +245,18 @@ pub fn generate(model: &Model, tl: &Timeline, options: &WholeBodyOptions) -> Res
         // t = 0, so a static offset is removed by a shift, not by a transient it cannot make.
         track(&gains, &ex, ex[0], &mut dx);
         track(&gains, &ey, ey[0], &mut dy);
+        // The robot stands still before t = 0 and after the end: blend the correction into its end
+        // values with a C² smoothstep so the motion starts and ends exactly at rest.
+        let blend = ((0.5 / dt) as usize).min(n / 2);
+        for axis in [&mut dx.pos, &mut dy.pos] {
+            let (first, last) = (axis[0], axis[n - 1]);
+            for k in 0..blend {
+                let s = k as f64 / blend as f64;
+                let w = s * s * s * (10.0 - 15.0 * s + 6.0 * s * s);
+                axis[k] = first + w * (axis[k] - first);
+                axis[n - 1 - k] = last + w * (axis[n - 1 - k] - last);
+            }
+        }
         for k in 0..n {
             corr_x[k] += dx.pos[k];
             corr_y[k] += dy.pos[k];
