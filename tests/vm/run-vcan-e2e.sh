@@ -21,16 +21,19 @@
 #   THBIPC_VM_BIN_DIR     directory with prebuilt static thbipc and thbip-simctl (skips the cargo build)
 #   THBIPC_VM_EXTRA_BINS  more static executables for the guest's /vm/bin (space-separated paths)
 #   THBIPC_VM_BUNDLE      bundle copied in as /vm/bundle.thb (default: simctl's fixture bundle)
-#   THBIPC_VM_RUN_ARGS    extra arguments for `thbipc run` (default "--speed 0.5": TCG is slow and jittery)
+#   THBIPC_VM_RUN_ARGS    extra arguments for `thbipc run` (default "--speed 0.25": under TCG on a loaded
+#                         2-core host wake-ups are up to ~25 ms late; 0.5 still tripped the watchdogs)
 #   THBIPC_VM_SIM_ARGS    extra arguments for `thbip-simctl serve` (default "--sync-timeout-ms 200")
 #   THBIPC_VM_CASES       guest cases to run (default "nominal fault")
 #   THBIPC_VM_FAULT_INJECT  --inject value of the fault case (default lost-feedback:l_knee@1.0)
-#   THBIPC_VM_FAULT_EXPECT  text the fault case's controlled-stop line must hold (default "feedback lost")
+#   THBIPC_VM_FAULT_EXPECT  text the fault case's controlled-stop line must hold (default for
+#                         lost-feedback:J: "feedback lost: no feedback from MC<can_node of J> ")
 #   THBIPC_VM_WARMUP      1 (default): one `thbipc run --sim --no-sleep` first to warm TCG's code cache
 #   THBIPC_VM_TIMEOUT     seconds the guest scenario may take (default 120); qemu is killed 60 s later
 #   THBIPC_VM_KERNEL_PKG  kernel package to use instead of what linux-image-amd64 depends on
 #   THBIPC_VM_QEMU        the qemu binary (default qemu-system-x86_64)
-#   THBIPC_VM_SMP, THBIPC_VM_MEM  vCPUs (default 2) and MiB (default 512)
+#   THBIPC_VM_SMP, THBIPC_VM_MEM  vCPUs (default 1) and MiB (default 512)
+#   THBIPC_VM_APPEND      extra kernel command line
 #
 # Exit status: 0 every case passed; 1 a case failed or the VM timed out (the test's fault);
 #   2 usage; 3 "VM could not start" (no qemu, no kernel, no CAN in the VM: the machine's fault,
@@ -44,7 +47,7 @@ cache=${THBIPC_VM_CACHE:-$repo/.cache/vm}
 work=${THBIPC_VM_WORK:-$repo/target/vm}
 scenario_timeout=${THBIPC_VM_TIMEOUT:-120}
 timeout_s=$((scenario_timeout + 60)) # + boot (slow when the host is loaded) and shipping /out back
-smp=${THBIPC_VM_SMP:-2}
+smp=${THBIPC_VM_SMP:-1}
 mem=${THBIPC_VM_MEM:-512}
 target=x86_64-unknown-linux-gnu
 
@@ -274,14 +277,34 @@ if [ -n "${THBIPC_VM_BUNDLE:-}" ]; then
     [ -f "$THBIPC_VM_BUNDLE" ] || { echo "run-vcan-e2e: THBIPC_VM_BUNDLE=$THBIPC_VM_BUNDLE: no such file" >&2; exit $EXIT_USAGE; }
     cp "$THBIPC_VM_BUNDLE" "$root/vm/bundle.thb"
 fi
+# What the fault case's controlled stop must say: for lost-feedback of joint J, the runtime reports
+# "feedback lost: no feedback from MC<n>" with n = J's can_node in the robot description; this pins
+# the stop to the injected fault rather than to, say, emulation jitter on another node.
+fault_inject=${THBIPC_VM_FAULT_INJECT:-lost-feedback:l_knee@1.0}
+fault_expectation() {
+    local spec=$1 joint node
+    case $spec in
+        lost-feedback:*)
+            joint=${spec#lost-feedback:}
+            joint=${joint%%@*}
+            node=$(awk -v j="$joint" '
+                /^\[\[joint\]\]/ { name = "" }
+                /^name *=/ { v = $0; sub(/^name *= *"/, "", v); sub(/".*/, "", v); name = v }
+                /^can_node *=/ && name == j { v = $0; sub(/^can_node *= */, "", v); sub(/[^0-9].*/, "", v); print v; exit }
+            ' "$repo/stdlib/robots/thbip2/thbip2.toml" 2>/dev/null)
+            if [ -n "$node" ]; then echo "feedback lost: no feedback from MC$node "; else echo "feedback lost"; fi
+            ;;
+        *) echo "FAULT" ;;
+    esac
+}
 {
     printf 'VM_IFACE=vcan0\n'
     printf 'VM_SCENARIO_TIMEOUT=%q\n' "$scenario_timeout"
-    printf 'VM_RUN_ARGS=%q\n' "${THBIPC_VM_RUN_ARGS---speed 0.5}"
+    printf 'VM_RUN_ARGS=%q\n' "${THBIPC_VM_RUN_ARGS---speed 0.25}"
     printf 'VM_SIM_ARGS=%q\n' "${THBIPC_VM_SIM_ARGS---sync-timeout-ms 200}"
     printf 'VM_CASES=%q\n' "${THBIPC_VM_CASES:-nominal fault}"
-    printf 'VM_FAULT_INJECT=%q\n' "${THBIPC_VM_FAULT_INJECT:-lost-feedback:l_knee@1.0}"
-    printf 'VM_FAULT_EXPECT=%q\n' "${THBIPC_VM_FAULT_EXPECT:-feedback lost}"
+    printf 'VM_FAULT_INJECT=%q\n' "$fault_inject"
+    printf 'VM_FAULT_EXPECT=%q\n' "${THBIPC_VM_FAULT_EXPECT:-$(fault_expectation "$fault_inject")}"
     printf 'VM_WARMUP=%q\n' "${THBIPC_VM_WARMUP:-1}"
 } >"$root/vm/env"
 initrd=$work/initramfs.cpio
@@ -296,13 +319,14 @@ rm -rf "$out"
 mkdir -p "$out"
 console=$out/console.log
 : >"$console"
+kernel_args=${THBIPC_VM_APPEND-}
 t_boot=$(date +%s.%N)
 set +e
 timeout -k 5 "$timeout_s" "$qemu" \
     -accel tcg -smp "$smp" -m "$mem" \
     -nodefaults -no-user-config -display none -no-reboot \
     -kernel "$kernel_image" -initrd "$initrd" \
-    -append "console=ttyS0 quiet loglevel=4 panic=-1 rdinit=/init" \
+    -append "console=ttyS0 quiet loglevel=4 panic=-1 rdinit=/init ${kernel_args}" \
     -serial "file:$console" -serial "file:$out/out.b64" \
     </dev/null >"$out/qemu.txt" 2>&1
 qemu_rc=$?
