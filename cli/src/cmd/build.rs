@@ -57,3 +57,61 @@ pub fn run(file: &Path, output: &Path, format: Format) -> u8 {
         }
     }
 }
+
+/// The compiler stage of `thbipc check`: every mission of a front-end-clean program through
+/// planning, gait and verification. Returns the diagnostics; with `report`, prints the
+/// verification summary per statement to stdout.
+pub fn check_missions(db: &language::SourceDb, program: &language::ir::Program, report: bool) -> Vec<Diagnostic> {
+    let options = CompileOptions { thbipc_version: env!("CARGO_PKG_VERSION").to_string() };
+    let mut out = Vec::new();
+    for mission in &program.missions {
+        match compile(db, mission, &options) {
+            Ok(c) => {
+                if report {
+                    print!("{}", report_text(db, mission, &c));
+                }
+                out.extend(c.warnings);
+            }
+            Err(d) => out.extend(d),
+        }
+    }
+    out
+}
+
+/// `check --report`: per statement, the minimum ZMP margin, peak torque and velocity ratios and
+/// the bus load.
+pub fn report_text(
+    db: &language::SourceDb,
+    mission: &language::ir::Mission,
+    c: &compiler::pipeline::Compiled,
+) -> String {
+    use std::fmt::Write as _;
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "mission {}: {} samples, {:.2} s, max ZMP tracking error {:.2} mm, bus load {:.1} %",
+        mission.name,
+        c.motion.len(),
+        c.timeline.duration(),
+        c.report.max_tracking_error * 1000.0,
+        c.report.bus_load * 100.0
+    );
+    let _ =
+        writeln!(s, "  {:<28} {:>11} {:>8} {:>9} {:>7}  statement", "line", "ZMP margin", "torque", "velocity", "bus");
+    for r in &c.report.statements {
+        let span = mission.statements.get(r.statement).map_or(mission.span, |st| st.span);
+        let (line, col) = db.line_col(span);
+        let text = db.snippet(span).lines().next().unwrap_or("").trim();
+        let _ = writeln!(
+            s,
+            "  {:<28} {:>8.1} mm {:>7.0}% {:>8.0}% {:>6.1}%  {}",
+            format!("{}:{line}:{col}", db.file(span.file).name),
+            r.min_zmp_margin * 1000.0,
+            r.peak_torque_ratio * 100.0,
+            r.peak_velocity_ratio * 100.0,
+            r.bus_load * 100.0,
+            text
+        );
+    }
+    s
+}

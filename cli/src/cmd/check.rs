@@ -26,11 +26,15 @@ pub fn print_diagnostics(db: &SourceDb, diags: &[Diagnostic], format: Format) {
     let _ = err.write_all(text.as_bytes());
 }
 
-pub fn run(files: &[std::path::PathBuf], format: Format) -> u8 {
+pub fn run(files: &[std::path::PathBuf], format: Format, report: bool) -> u8 {
     let mut code = EXIT_OK;
     for path in files {
         match check_one(path) {
-            Ok((db, _program, diags)) => {
+            Ok((db, program, mut diags)) => {
+                // The compiler stages (planning, gait, verification) after a clean front end.
+                if let Some(program) = program.as_ref().filter(|_| !diags.iter().any(Diagnostic::is_error)) {
+                    diags.extend(super::build::check_missions(&db, program, report));
+                }
                 print_diagnostics(&db, &diags, format);
                 if diags.iter().any(Diagnostic::is_error) && code == EXIT_OK {
                     code = EXIT_REJECTED;

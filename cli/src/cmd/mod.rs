@@ -19,7 +19,7 @@ pub fn dispatch(command: Command) -> u8 {
     match command {
         Command::Run(args) => run::run(args),
         Command::Robot { command } => robot::run(command),
-        Command::Check { files, diag, .. } => check::run(&files, diag.format),
+        Command::Check { files, report, diag } => check::run(&files, diag.format, report),
         Command::Fmt { files, check } => fmt::run(&files, check),
         Command::Build { file, output, diag } => build::run(&file, &output, diag.format),
         Command::Inspect { bundle } => inspect::inspect(&bundle),

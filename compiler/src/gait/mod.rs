@@ -2,5 +2,6 @@
 
 pub mod preview;
 pub mod spline;
+pub mod svg;
 pub mod timeline;
 pub mod whole_body;
