@@ -3,11 +3,22 @@
 /// Convex hull (Andrew's monotone chain), counter-clockwise, into `out` (reused).
 pub fn convex_hull(points: &[[f64; 2]], out: &mut Vec<[f64; 2]>) {
     out.clear();
-    let mut p: Vec<[f64; 2]> = points.to_vec();
-    p.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
-    p.dedup_by(|a, b| (a[0] - b[0]).abs() < 1e-12 && (a[1] - b[1]).abs() < 1e-12);
+    // At most 8 contact points (two soles): sort a stack copy, no allocation per sample.
+    let mut buf = [[0.0f64; 2]; 16];
+    let n = points.len().min(16);
+    buf[..n].copy_from_slice(&points[..n]);
+    let p = &mut buf[..n];
+    p.sort_unstable_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
+    let mut m = 0;
+    for i in 0..n {
+        if m == 0 || (p[i][0] - p[m - 1][0]).abs() >= 1e-12 || (p[i][1] - p[m - 1][1]).abs() >= 1e-12 {
+            p[m] = p[i];
+            m += 1;
+        }
+    }
+    let p = &p[..m];
     if p.len() < 3 {
-        out.extend_from_slice(&p);
+        out.extend_from_slice(p);
         return;
     }
     let cross = |o: [f64; 2], a: [f64; 2], b: [f64; 2]| (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]);

@@ -344,8 +344,8 @@ pub fn verify(
         let hi = |f: &FootState| f.ankle[2] + 0.02;
         let z_overlap = lo(&corners[0]) < hi(&feet[1]) && lo(&corners[1]) < hi(&feet[0]);
         if z_overlap {
-            let a: Vec<[f64; 2]> = corners[0].iter().map(|c| [c[0], c[1]]).collect();
-            let b: Vec<[f64; 2]> = corners[1].iter().map(|c| [c[0], c[1]]).collect();
+            let a = corners[0].map(|c| [c[0], c[1]]);
+            let b = corners[1].map(|c| [c[0], c[1]]);
             if polygons_overlap(&a, &b) {
                 v.add(codes::COLLISION, st, 1.0, || "left and right soles overlap".to_string(), 0.0, 0.0, "m", t);
             }
@@ -354,7 +354,10 @@ pub fn verify(
             if feet[i].contact != Contact::Air {
                 continue;
             }
-            let Some(sw) = tl.swings.iter().find(|s| s.foot == foot && s.t_liftoff <= t && t <= s.t_touchdown) else {
+            // Swings are in time order: the current one is among the last that lifted off.
+            let started = tl.swings.partition_point(|s| s.t_liftoff <= t);
+            let Some(sw) = tl.swings[..started].iter().rev().take(2).find(|s| s.foot == foot && t <= s.t_touchdown)
+            else {
                 continue;
             };
             let frac = (t - sw.t_liftoff) / (sw.t_touchdown - sw.t_liftoff);
