@@ -21,6 +21,8 @@
 #   THBIPC_VM_BIN_DIR     directory with prebuilt static thbipc and thbip-simctl (skips the cargo build)
 #   THBIPC_VM_EXTRA_BINS  more static executables for the guest's /vm/bin (space-separated paths)
 #   THBIPC_VM_BUNDLE      bundle copied in as /vm/bundle.thb (default: simctl's fixture bundle)
+#   THBIPC_VM_WALK        a mission (e.g. examples/straight_walk.walk) compiled on the host with the
+#                         static thbipc (`thbipc build M -o …`) and played instead of the fixture
 #   THBIPC_VM_RUN_ARGS    extra arguments for `thbipc run` (default "--speed 0.25": under TCG on a loaded
 #                         2-core host wake-ups are up to ~25 ms late; 0.5 still tripped the watchdogs)
 #   THBIPC_VM_SIM_ARGS    extra arguments for `thbip-simctl serve` (default "--sync-timeout-ms 200")
@@ -272,6 +274,15 @@ else
     scenario=${scenario:-$here/scenario-thbipc.sh}
     [ -f "$scenario" ] || { echo "run-vcan-e2e: no scenario $scenario" >&2; exit $EXIT_USAGE; }
     cp "$scenario" "$root/vm/scenario.sh"
+fi
+if [ -n "${THBIPC_VM_WALK:-}" ]; then
+    [ $probe_only = 0 ] || { echo "run-vcan-e2e: THBIPC_VM_WALK needs the thbipc build (not --probe-only)" >&2; exit $EXIT_USAGE; }
+    log "thbipc build $THBIPC_VM_WALK -o $work/walk.thb"
+    (cd "$repo" && "$bin_dir/thbipc" build "$THBIPC_VM_WALK" -o "$work/walk.thb") || {
+        echo "run-vcan-e2e: FAILED: thbipc build $THBIPC_VM_WALK was refused (see above)" >&2
+        exit $EXIT_FAIL
+    }
+    THBIPC_VM_BUNDLE=$work/walk.thb
 fi
 if [ -n "${THBIPC_VM_BUNDLE:-}" ]; then
     [ -f "$THBIPC_VM_BUNDLE" ] || { echo "run-vcan-e2e: THBIPC_VM_BUNDLE=$THBIPC_VM_BUNDLE: no such file" >&2; exit $EXIT_USAGE; }

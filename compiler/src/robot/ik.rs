@@ -19,7 +19,7 @@
 //! exceeds 1e-12, Newton iterations on the 6-D pose error with the leg Jacobian refine it.
 
 use super::JOINT_NAMES;
-use super::model::{Model, STRETCHED_KNEE_MARGIN, leg_joints};
+use super::model::{Model, STRETCHED_KNEE_MARGIN, child_rotation, leg_joints};
 use language::ir::Foot;
 use nalgebra::{Isometry3, Matrix3, Matrix6, Rotation3, Translation3, UnitQuaternion, Vector3, Vector6};
 use std::f64::consts::PI;
@@ -57,13 +57,6 @@ impl std::fmt::Display for IkError {
 
 impl std::error::Error for IkError {}
 
-#[inline(always)]
-fn joint_rotation(model: &Model, b: usize, q: f64) -> Matrix3<f64> {
-    let t = &model.tree;
-    let (s, c) = q.sin_cos();
-    t.r0[b] + t.k1[b] * s + t.k2[b] * (1.0 - c)
-}
-
 /// Ankle-frame rotation and position of `foot`'s leg for joint angles `q` (hip yaw first).
 fn leg_chain(
     model: &Model,
@@ -79,7 +72,7 @@ fn leg_chain(
         let b = j + 1;
         p += r * t.origin_pos[b];
         each(k, &p, &(r * t.axis_parent[b]));
-        r *= joint_rotation(model, b, q[k]);
+        r = child_rotation(t, b, &r, q[k]);
     }
     (r, p)
 }

@@ -24,7 +24,7 @@
 //!   `a_b = a_p + α_p × d + ω_p × (ω_p × d)`, `d = pos[b] − pos[p]`; the paper's Coriolis term
 //!   `2ω × v` of (13) appears here through the rotating axis term of α and the origin recursion.
 
-use super::model::{GRAVITY, Model, NB, NQ};
+use super::model::{GRAVITY, Model, NB, NQ, child_rotation};
 use nalgebra::{Isometry3, Matrix3, Vector3};
 
 /// Position: pelvis pose in the world and the joint angles (rad, [`super::JOINT_NAMES`] order).
@@ -179,13 +179,6 @@ impl Data {
 }
 
 #[inline(always)]
-fn joint_rotation(model: &Model, b: usize, q: f64) -> Matrix3<f64> {
-    let t = &model.tree;
-    let (s, c) = q.sin_cos();
-    t.r0[b] + t.k1[b] * s + t.k2[b] * (1.0 - c)
-}
-
-#[inline(always)]
 fn place_base(data: &mut Data, config: &Config) {
     data.rot[0] = *config.base.rotation.to_rotation_matrix().matrix();
     data.pos[0] = config.base.translation.vector;
@@ -203,7 +196,7 @@ pub fn forward_kinematics(model: &Model, data: &mut Data, config: &Config) {
         let rp = data.rot[p];
         data.pos[b] = data.pos[p] + rp * t.origin_pos[b];
         data.axis[b] = rp * t.axis_parent[b];
-        data.rot[b] = rp * joint_rotation(model, b, config.q[b - 1]);
+        data.rot[b] = child_rotation(t, b, &rp, config.q[b - 1]);
         data.com[b] = data.pos[b] + data.rot[b] * t.com[b];
         mc += data.com[b] * t.mass[b];
     }
@@ -231,7 +224,7 @@ pub fn forward_motion(model: &Model, data: &mut Data, config: &Config, v: &Veloc
             let (qd, qdd) = (v.qd[b - 1], a.qdd[b - 1]);
             data.pos[b] = data.pos[p] + d;
             data.axis[b] = z;
-            data.rot[b] = rp * joint_rotation(model, b, config.q[b - 1]);
+            data.rot[b] = child_rotation(t, b, &rp, config.q[b - 1]);
             let wpd = wp.cross(&d);
             data.vel[b] = data.vel[p] + wpd;
             data.acc[b] = data.acc[p] + ap.cross(&d) + wp.cross(&wpd);

@@ -11,6 +11,7 @@
 pub mod config;
 pub mod dynamics;
 pub mod error;
+mod fastmath;
 pub mod ik;
 pub mod kinematics;
 pub mod model;

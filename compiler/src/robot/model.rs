@@ -79,6 +79,8 @@ pub(crate) struct Tree {
     pub mass: [f64; NB],
     pub com: [Vector3<f64>; NB],
     pub inertia: [Matrix3<f64>; NB],
+    /// 0: general joint; 1/2/3: origin rotation identity and axis +x/+y/+z (the fast path).
+    pub kind: [u8; NB],
 }
 
 /// Leg geometry for the closed-form IK, from the zero pose.
@@ -380,6 +382,7 @@ fn hot_tree(bodies: &[Body], joints: &[Joint]) -> Tree {
         mass: [0.0; NB],
         com: [Vector3::zeros(); NB],
         inertia: [Matrix3::zeros(); NB],
+        kind: [0; NB],
     };
     for (b, body) in bodies.iter().enumerate() {
         t.mass[b] = body.mass;
@@ -396,6 +399,13 @@ fn hot_tree(bodies: &[Body], joints: &[Joint]) -> Tree {
         t.k1[b] = r0 * k;
         t.k2[b] = r0 * k * k;
         t.axis_parent[b] = r0 * j.axis;
+        if (r0 - Matrix3::identity()).norm() < 1e-15 {
+            for (k, e) in [Vector3::x(), Vector3::y(), Vector3::z()].iter().enumerate() {
+                if (j.axis - e).norm() < 1e-15 {
+                    t.kind[b] = k as u8 + 1;
+                }
+            }
+        }
     }
     t
 }
@@ -485,4 +495,18 @@ fn validate_against_urdf(model: &Model, file: &str) -> Result<(), RobotError> {
         }
     }
     Ok(())
+}
+
+/// `rp · R_joint(q)` for body `b` (eqs. 1–3): axis-aligned joints rotate two columns of `rp`,
+/// others use Rodrigues' formula with the origin rotation folded in.
+#[inline(always)]
+pub(crate) fn child_rotation(t: &Tree, b: usize, rp: &Matrix3<f64>, q: f64) -> Matrix3<f64> {
+    let (s, c) = super::fastmath::sin_cos(q);
+    let (c0, c1, c2) = (rp.column(0), rp.column(1), rp.column(2));
+    match t.kind[b] {
+        1 => Matrix3::from_columns(&[c0.into_owned(), c1 * c + c2 * s, c2 * c - c1 * s]),
+        2 => Matrix3::from_columns(&[c0 * c - c2 * s, c1.into_owned(), c0 * s + c2 * c]),
+        3 => Matrix3::from_columns(&[c0 * c + c1 * s, c1 * c - c0 * s, c2.into_owned()]),
+        _ => rp * (t.r0[b] + t.k1[b] * s + t.k2[b] * (1.0 - c)),
+    }
 }
