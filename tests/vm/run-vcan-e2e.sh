@@ -26,7 +26,8 @@
 #   THBIPC_VM_RUN_ARGS    extra arguments for `thbipc run` (default "--speed 0.25": under TCG on a loaded
 #                         2-core host wake-ups are up to ~25 ms late; 0.5 still tripped the watchdogs)
 #   THBIPC_VM_SIM_ARGS    extra arguments for `thbip-simctl serve` (default "--sync-timeout-ms 200")
-#   THBIPC_VM_CASES       guest cases to run (default "nominal fault")
+#   THBIPC_VM_CASES       guest cases to run (default "nominal fault sigint")
+#   THBIPC_VM_SIGINT_AFTER  seconds after its start the sigint case sends SIGINT to thbipc (default 6)
 #   THBIPC_VM_FAULT_INJECT  --inject value of the fault case (default lost-feedback:l_knee@1.0)
 #   THBIPC_VM_FAULT_EXPECT  text the fault case's controlled-stop line must hold (default for
 #                         lost-feedback:J: "feedback lost: no feedback from MC<can_node of J> ")
@@ -313,10 +314,11 @@ fault_expectation() {
     printf 'VM_SCENARIO_TIMEOUT=%q\n' "$scenario_timeout"
     printf 'VM_RUN_ARGS=%q\n' "${THBIPC_VM_RUN_ARGS---speed 0.25}"
     printf 'VM_SIM_ARGS=%q\n' "${THBIPC_VM_SIM_ARGS---sync-timeout-ms 200}"
-    printf 'VM_CASES=%q\n' "${THBIPC_VM_CASES:-nominal fault}"
+    printf 'VM_CASES=%q\n' "${THBIPC_VM_CASES:-nominal fault sigint}"
     printf 'VM_FAULT_INJECT=%q\n' "$fault_inject"
     printf 'VM_FAULT_EXPECT=%q\n' "${THBIPC_VM_FAULT_EXPECT:-$(fault_expectation "$fault_inject")}"
     printf 'VM_WARMUP=%q\n' "${THBIPC_VM_WARMUP:-1}"
+    printf 'VM_SIGINT_AFTER=%q\n' "${THBIPC_VM_SIGINT_AFTER:-6}"
 } >"$root/vm/env"
 initrd=$work/initramfs.cpio
 (cd "$root" && find . | sort | "$busybox" cpio -o -H newc -R 0:0 >"$initrd" 2>/dev/null)

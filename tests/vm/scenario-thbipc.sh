@@ -4,11 +4,12 @@
 #   nominal: thbip-simctl serve on vcan0 in the background, `thbipc run BUNDLE --can vcan0 --log`,
 #            expect exit 0, a `run summary:` and a candump -L log with frames; simctl exits 0.
 #   fault:   simctl injects lost feedback of a joint; expect exit 3 (controlled stop) and FAULT shown.
+#   sigint:  a real SIGINT to `thbipc run` mid-walk; expect exit 4, a controlled stop and holding.
 # Every case prints `CASE <name>: PASS` or `CASE <name>: FAIL <why>`; the exit status is the number of
 # failed cases. Everything a case produced lands in /out/<case>/, which the host gets back.
 #
 # Settings from /vm/env (written by the host): VM_IFACE, VM_RUN_ARGS, VM_SIM_ARGS, VM_FAULT_INJECT,
-# VM_FAULT_EXPECT, VM_CASES, VM_WARMUP. /vm/bundle.thb is used when the host supplied one, else simctl's fixture bundle.
+# VM_FAULT_EXPECT, VM_SIGINT_AFTER, VM_CASES, VM_WARMUP. /vm/bundle.thb is used when the host supplied one, else simctl's fixture bundle.
 
 failed=0
 iface=${VM_IFACE:-vcan0}
@@ -46,14 +47,17 @@ show() { # file, lines
     echo "-----"
 }
 
-# run_case NAME EXPECTED_RUN_EXIT SIM_EXTRA_ARGS
+# run_case NAME EXPECTED_RUN_EXIT SIM_EXTRA_ARGS [SIGINT_AFTER_S]
 # A pass needs: the expected exit status, a `run summary:`, a candump -L log holding exactly the frames
 # the summary counts (sent + received, both > 0); for exit 0 every sample played, simctl exit 0 and no
-# fault; for a fault case FAULT shown and the controlled stop caused by `$fault_expect`.
+# fault; for a fault case FAULT shown and the controlled stop caused by `$fault_expect`; for the Ctrl-C
+# case (a real SIGINT mid-walk) the interrupted-and-holding summary, some but not all samples played
+# and simctl exit 0.
 run_case() {
     name=$1
     want=$2
     sim_extra=$3
+    sigint_after=${4:-}
     dir=/out/$name
     mkdir -p "$dir"
     echo "=== case $name: thbip-simctl serve --can $iface --idle-exit 2 $VM_SIM_ARGS $sim_extra"
@@ -69,7 +73,14 @@ run_case() {
     echo "=== case $name: thbipc run $bundle --can $iface --log $dir/run.log $VM_RUN_ARGS"
     start=$(cut -d' ' -f1 /proc/uptime)
     # shellcheck disable=SC2086
-    thbipc run "$bundle" --can "$iface" --log "$dir/run.log" $VM_RUN_ARGS >"$dir/run.txt" 2>"$dir/run.err"
+    thbipc run "$bundle" --can "$iface" --log "$dir/run.log" $VM_RUN_ARGS >"$dir/run.txt" 2>"$dir/run.err" &
+    run=$!
+    if [ -n "$sigint_after" ]; then
+        sleep "$sigint_after"
+        echo "=== case $name: kill -INT thbipc after $sigint_after s"
+        kill -INT "$run"
+    fi
+    wait "$run"
     run_rc=$?
     end=$(cut -d' ' -f1 /proc/uptime)
     wait "$sim"
@@ -103,6 +114,12 @@ run_case() {
         [ $# = 2 ] && [ "$2" -gt 0 ] && [ "$1" = "$2" ] || why="$why not every sample played (${played:-no 'samples played' line});"
         [ "$sim_rc" = 0 ] || why="$why thbip-simctl exited $sim_rc, expected 0;"
         [ -z "$stop_line" ] || why="$why a fault stopped it: $stop_line;"
+    elif [ "$want" = 4 ]; then
+        grep -q '^run summary: interrupted (Ctrl-C), controlled stop, holding' "$dir/run.txt" ||
+            why="$why summary does not say 'interrupted (Ctrl-C), controlled stop, holding';"
+        set -- $played
+        [ $# = 2 ] && [ "$1" -gt 0 ] && [ "$1" -lt "$2" ] || why="$why not stopped mid-walk (${played:-no 'samples played' line});"
+        [ "$sim_rc" = 0 ] || why="$why thbip-simctl exited $sim_rc, expected 0;"
     else
         cat "$dir/run.txt" "$dir/run.err" "$dir/run.log" 2>/dev/null | grep -q FAULT ||
             why="$why no FAULT in the run's output or log;"
@@ -143,10 +160,11 @@ if [ "${VM_WARMUP:-1}" = 1 ]; then
     echo "=== warm-up: thbipc run --sim --no-sleep exit $?"
 fi
 
-for c in ${VM_CASES:-nominal fault}; do
+for c in ${VM_CASES:-nominal fault sigint}; do
     case $c in
         nominal) run_case nominal 0 "" ;;
         fault) run_case fault 3 "--inject ${VM_FAULT_INJECT:-lost-feedback:l_knee@1.0}" ;;
+        sigint) run_case sigint 4 "" "${VM_SIGINT_AFTER:-6}" ;;
         *) fail "$c" "unknown case (VM_CASES)" ;;
     esac
 done
