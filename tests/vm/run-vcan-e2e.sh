@@ -99,9 +99,12 @@ build_failed() {
 }
 
 # ---------------------------------------------------------------------------------------------------
-# Downloads (cached). One run at a time per cache: concurrent runs would race on the extraction.
+# Downloads (cached). One run at a time per cache and per work dir: concurrent runs would race.
 
 mkdir -p "$cache/debs" "$work"
+# The work dir (initramfs, VM output) for the whole run; the cache only while it is filled.
+exec 8>"$work/.lock"
+flock 8
 exec 9>"$cache/.lock"
 flock 9
 
