@@ -92,7 +92,7 @@ impl Measurement for ThreadCpuTime {
     }
 }
 
-fn benches<M: Measurement>(c: &mut Criterion<M>, group: &str) {
+fn benches<M: Measurement + 'static>(c: &mut Criterion<M>, group: &str) {
     let m = Model::thbip2().expect("THBIP-II loads");
     let mut d = Data::new(&m);
     let s = sample(&m);

@@ -1,6 +1,7 @@
 //! `sin_cos` for the per-sample paths: fdlibm's kernels (< 1 ulp on [−π/4, π/4]) after a
 //! Cody–Waite reduction by π/2, about twice as fast as two libm calls. Used for joint angles,
 //! which are small; |x| ≥ 1e3 or non-finite inputs fall back to the standard library.
+#![allow(clippy::excessive_precision)] // fdlibm's published constants, kept verbatim
 
 const PIO2_1: f64 = 1.570_796_326_734_125_614_17e+00; // first 33 bits of π/2
 const PIO2_1T: f64 = 6.077_100_506_506_192_249_32e-11; // π/2 − PIO2_1
@@ -45,7 +46,7 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
         return (kernel_sin(x), kernel_cos(x));
     }
     // NaN fails this comparison and takes the library path too.
-    if !(x.abs() < 1e3) {
+    if x.is_nan() || x.abs() >= 1e3 {
         return x.sin_cos();
     }
     let n = (x * TWO_OVER_PI).round();
