@@ -27,7 +27,7 @@
 //! which the verifier checks.
 
 use super::kinematics::{
-    Acceleration, Config, ContactWrench, Data, Velocity, Wrench, forward_kinematics, forward_motion,
+    Acceleration, Config, ContactWrench, Data, Velocity, Wrench, forward_kinematics, forward_motion, forward_pass,
 };
 use super::model::{GRAVITY, Model, NB, NQ, foot_body, leg_joints};
 use crate::bundle::Support;
@@ -108,7 +108,7 @@ pub fn center_of_mass(model: &Model, data: &mut Data, config: &Config) -> Vector
 /// Free-floating recursive Newton–Euler: joint torques and the total external wrench for the
 /// motion `(config, v, a)`. Sizes: 14 joints, 15 bodies; no allocation.
 pub fn rnea<'d>(model: &Model, data: &'d mut Data, config: &Config, v: &Velocity, a: &Acceleration) -> &'d Wrenches {
-    forward_motion(model, data, config, v, a);
+    forward_pass::<false>(model, data, config, v, a);
     let t = &model.tree;
     for b in 0..NB {
         data.force[b] = data.f[b];
@@ -129,7 +129,7 @@ pub fn rnea<'d>(model: &Model, data: &'d mut Data, config: &Config, v: &Velocity
 /// The total external wrench from the kinematics alone (no backward pass): force (N) and moment
 /// about the world origin (N·m). Equal to [`rnea`]'s `external`, cheaper.
 pub fn external_wrench(model: &Model, data: &mut Data, config: &Config, v: &Velocity, a: &Acceleration) -> Wrench {
-    forward_motion(model, data, config, v, a);
+    forward_pass::<false>(model, data, config, v, a);
     let mut w = Wrench::ZERO;
     for b in 0..NB {
         w.force += data.f[b];

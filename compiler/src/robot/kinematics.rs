@@ -24,7 +24,7 @@
 //!   `a_b = a_p + α_p × d + ω_p × (ω_p × d)`, `d = pos[b] − pos[p]`; the paper's Coriolis term
 //!   `2ω × v` of (13) appears here through the rotating axis term of α and the origin recursion.
 
-use super::model::{GRAVITY, Model, NB, NQ, child_rotation};
+use super::model::{GRAVITY, Model, NB, NQ, child_rotation, inertia_mul, joint_axis};
 use nalgebra::{Isometry3, Matrix3, Vector3};
 
 /// Position: pelvis pose in the world and the joint angles (rad, [`super::JOINT_NAMES`] order).
@@ -133,7 +133,8 @@ pub struct Data {
     /// Angular velocity (rad/s) and acceleration (rad/s²).
     pub omega: [Vector3<f64>; NB],
     pub alpha: [Vector3<f64>; NB],
-    /// Linear velocity (m/s) and acceleration (m/s²) of the body frame origin.
+    /// Linear velocity (m/s) and acceleration (m/s²) of the body frame origin. The linear
+    /// velocities (`vel`, `com_vel`) are set by [`forward_motion`], not by `rnea`/`zmp`.
     pub vel: [Vector3<f64>; NB],
     pub acc: [Vector3<f64>; NB],
     /// Linear velocity and acceleration of the body CoM.
@@ -206,6 +207,19 @@ pub fn forward_kinematics(model: &Model, data: &mut Data, config: &Config) {
 /// Positions, velocities and accelerations of every body (eqs. 1–13), and the per-body
 /// Newton–Euler terms `f = m (a_c − g)` and `n = J α + ω × J ω` used by the dynamics.
 pub fn forward_motion(model: &Model, data: &mut Data, config: &Config, v: &Velocity, a: &Acceleration) {
+    forward_pass::<true>(model, data, config, v, a);
+}
+
+/// The forward recursion. `VEL = false` skips the linear velocities (`vel`, `com_vel`), which
+/// the inverse dynamics does not need (accelerations only use angular velocities).
+#[inline(always)]
+pub(crate) fn forward_pass<const VEL: bool>(
+    model: &Model,
+    data: &mut Data,
+    config: &Config,
+    v: &Velocity,
+    a: &Acceleration,
+) {
     let t = &model.tree;
     let g = Vector3::new(0.0, 0.0, -GRAVITY);
     place_base(data, config);
@@ -219,14 +233,16 @@ pub fn forward_motion(model: &Model, data: &mut Data, config: &Config, v: &Veloc
             let p = t.parent[b];
             let rp = data.rot[p];
             let d = rp * t.origin_pos[b];
-            let z = rp * t.axis_parent[b];
+            let z = joint_axis(t, b, &rp);
             let (wp, ap) = (data.omega[p], data.alpha[p]);
             let (qd, qdd) = (v.qd[b - 1], a.qdd[b - 1]);
             data.pos[b] = data.pos[p] + d;
             data.axis[b] = z;
             data.rot[b] = child_rotation(t, b, &rp, config.q[b - 1]);
             let wpd = wp.cross(&d);
-            data.vel[b] = data.vel[p] + wpd;
+            if VEL {
+                data.vel[b] = data.vel[p] + wpd;
+            }
             data.acc[b] = data.acc[p] + ap.cross(&d) + wp.cross(&wpd);
             let zqd = z * qd;
             data.omega[b] = wp + zqd;
@@ -237,7 +253,9 @@ pub fn forward_motion(model: &Model, data: &mut Data, config: &Config, v: &Veloc
         let (w, al) = (data.omega[b], data.alpha[b]);
         data.com[b] = data.pos[b] + r;
         let wr = w.cross(&r);
-        data.com_vel[b] = data.vel[b] + wr;
+        if VEL {
+            data.com_vel[b] = data.vel[b] + wr;
+        }
         data.com_acc[b] = data.acc[b] + al.cross(&r) + w.cross(&wr);
         let m = t.mass[b];
         mc += data.com[b] * m;
@@ -245,8 +263,8 @@ pub fn forward_motion(model: &Model, data: &mut Data, config: &Config, v: &Veloc
         // Euler's equation in the body frame (constant inertia), rotated back to the world.
         let wl = r_b.tr_mul(&w);
         let al_l = r_b.tr_mul(&al);
-        let jw = t.inertia[b] * wl;
-        data.n[b] = r_b * (t.inertia[b] * al_l + wl.cross(&jw));
+        let jw = inertia_mul(t, b, &wl);
+        data.n[b] = r_b * (inertia_mul(t, b, &al_l) + wl.cross(&jw));
     }
     data.com_total = mc / model.total_mass;
 }

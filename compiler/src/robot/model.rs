@@ -81,6 +81,9 @@ pub(crate) struct Tree {
     pub inertia: [Matrix3<f64>; NB],
     /// 0: general joint; 1/2/3: origin rotation identity and axis +x/+y/+z (the fast path).
     pub kind: [u8; NB],
+    /// Inertia is diagonal in the body frame (then `inertia_diag` holds it).
+    pub diagonal: [bool; NB],
+    pub inertia_diag: [Vector3<f64>; NB],
 }
 
 /// Leg geometry for the closed-form IK, from the zero pose.
@@ -383,11 +386,16 @@ fn hot_tree(bodies: &[Body], joints: &[Joint]) -> Tree {
         com: [Vector3::zeros(); NB],
         inertia: [Matrix3::zeros(); NB],
         kind: [0; NB],
+        diagonal: [false; NB],
+        inertia_diag: [Vector3::zeros(); NB],
     };
     for (b, body) in bodies.iter().enumerate() {
         t.mass[b] = body.mass;
         t.com[b] = body.com;
         t.inertia[b] = body.inertia;
+        let i = &body.inertia;
+        t.diagonal[b] = i[(0, 1)] == 0.0 && i[(0, 2)] == 0.0 && i[(1, 2)] == 0.0;
+        t.inertia_diag[b] = Vector3::new(i[(0, 0)], i[(1, 1)], i[(2, 2)]);
     }
     for (i, j) in joints.iter().enumerate() {
         let b = i + 1;
@@ -509,4 +517,21 @@ pub(crate) fn child_rotation(t: &Tree, b: usize, rp: &Matrix3<f64>, q: f64) -> M
         3 => Matrix3::from_columns(&[c0 * c + c1 * s, c1 * c - c0 * s, c2.into_owned()]),
         _ => rp * (t.r0[b] + t.k1[b] * s + t.k2[b] * (1.0 - c)),
     }
+}
+
+/// World direction of body `b`'s joint axis given the parent's orientation `rp`.
+#[inline(always)]
+pub(crate) fn joint_axis(t: &Tree, b: usize, rp: &Matrix3<f64>) -> Vector3<f64> {
+    match t.kind[b] {
+        1 => rp.column(0).into_owned(),
+        2 => rp.column(1).into_owned(),
+        3 => rp.column(2).into_owned(),
+        _ => rp * t.axis_parent[b],
+    }
+}
+
+/// Body-frame inertia times a body-frame vector.
+#[inline(always)]
+pub(crate) fn inertia_mul(t: &Tree, b: usize, v: &Vector3<f64>) -> Vector3<f64> {
+    if t.diagonal[b] { t.inertia_diag[b].component_mul(v) } else { t.inertia[b] * v }
 }
