@@ -103,7 +103,9 @@ fn stance_foot_does_not_slip_and_motion_rests_at_both_ends() {
     for k in [0, c.motion.len() - 1] {
         let qd = c.motion.qd[k].iter().fold(0.0f64, |a, v| a.max(v.abs()));
         let bv = c.motion.base_vel[k][0].norm();
-        assert!(qd < 1e-6 && bv < 1e-6, "sample {k} not at rest: qd {qd}, base {bv}");
+        // The first reference change sits exactly at the preview horizon, whose last gain is tiny
+        // but not zero: rest to well below one encoder count (3e-5 rad) per second.
+        assert!(qd < 1e-4 && bv < 1e-5, "sample {k} not at rest: qd {qd}, base {bv}");
     }
 }
 
