@@ -113,7 +113,7 @@ impl<'t> Driver<'t> {
                 continue;
             }
             let rest = &text[pos..];
-            match parse_rule(ctx, rest) {
+            match parse_rule(ctx, rest, first_word(rest)) {
                 Ok(mut pairs) => {
                     let Some(line) = pairs.next() else { break };
                     let consumed = line.as_span().end();
@@ -356,6 +356,18 @@ impl<'t> Driver<'t> {
                 }
             }
             Rule::stmt => {
+                if let Some(s) = inner.into_inner().next().and_then(|s| b.stmt(s)) {
+                    self.push_stmt(s);
+                }
+            }
+            Rule::stand
+            | Rule::walk
+            | Rule::turn
+            | Rule::sidestep
+            | Rule::climb
+            | Rule::step_platform
+            | Rule::kick
+            | Rule::navigate => {
                 if let Some(s) = b.stmt(inner) {
                     self.push_stmt(s);
                 }
@@ -365,14 +377,30 @@ impl<'t> Driver<'t> {
     }
 }
 
-fn parse_rule(ctx: Ctx, input: &str) -> PestResult<'_> {
+fn parse_rule<'i>(ctx: Ctx, input: &'i str, word: &str) -> PestResult<'i> {
     let rule = match ctx {
         Ctx::Top | Ctx::Opaque => Rule::top_line,
         Ctx::Map => Rule::map_line,
         Ctx::Gait => Rule::gait_line,
-        Ctx::Stmts => Rule::stmt_line,
+        Ctx::Stmts => match word {
+            "stand" => Rule::stand_line,
+            "walk" => Rule::walk_line,
+            "turn" => Rule::turn_line,
+            "sidestep" => Rule::sidestep_line,
+            "climb" => Rule::climb_line,
+            "step" => Rule::step_line,
+            "kick" => Rule::kick_line,
+            "navigate" => Rule::navigate_line,
+            _ => Rule::stmt_line,
+        },
     };
     WalkParser::parse(rule, input).map_err(Box::new)
+}
+
+/// The word a line starts with (letters, digits, `_`).
+fn first_word(s: &str) -> &str {
+    let end = s.bytes().position(|b| !(b.is_ascii_alphanumeric() || b == b'_')).unwrap_or(s.len());
+    &s[..end]
 }
 
 /// Skip whitespace, newlines, `;` and comments.
@@ -416,6 +444,23 @@ pub fn scan_comments(id: FileId, text: &str) -> Vec<Span> {
         i += 1;
     }
     out
+}
+
+/// Length of `s` without a trailing comment and trailing whitespace (`#` inside strings kept).
+fn trimmed_len(s: &str) -> usize {
+    let mut in_str = false;
+    let mut end = s.len();
+    for (i, b) in s.bytes().enumerate() {
+        match b {
+            b'"' => in_str = !in_str,
+            b'#' if !in_str => {
+                end = i;
+                break;
+            }
+            _ => {}
+        }
+    }
+    s[..end].trim_end().len()
 }
 
 /// Offset of a `"` on the line that is never closed.
@@ -510,8 +555,11 @@ struct Builder<'t> {
 }
 
 impl Builder<'_> {
+    /// The span of a pair, without the whitespace and comment pest's implicit skipping leaves at
+    /// the end of a rule that ends in an optional part.
     fn span(&self, s: pest::Span<'_>) -> Span {
-        Span::new(self.id, self.base + s.start(), self.base + s.end())
+        let len = trimmed_len(s.as_str());
+        Span::new(self.id, self.base + s.start(), self.base + s.start() + len)
     }
 
     fn ident(&self, p: Pair<'_, Rule>) -> Ident {
@@ -742,8 +790,8 @@ impl Builder<'_> {
         (side, self.span(p.as_span()))
     }
 
-    fn stmt(&self, p: Pair<'_, Rule>) -> Option<Stmt> {
-        let s = p.into_inner().next()?;
+    /// A statement from the pair of one `stmt` alternative (`walk`, `call`, …).
+    fn stmt(&self, s: Pair<'_, Rule>) -> Option<Stmt> {
         let span = self.span(s.as_span());
         let rule = s.as_rule();
         let parts: Vec<Pair<'_, Rule>> = s.into_inner().collect();
@@ -923,6 +971,18 @@ mod tests {
         {
             let _ = parse_str(text);
         }
+    }
+
+    #[test]
+    fn spans_exclude_trailing_whitespace_and_comments() {
+        // Found by the fuzzer: a rule ending in an optional part kept the skipped comment.
+        let text = "map a 5 m x 5 m resolution 1 cm {\n  box at (1 m, 1 m) size (2 m, 2 m)   # c\n}\nmission m {\n  walk 1 m   # d\n}\n";
+        let p = parse_str(text);
+        let Item::Map(m) = &p.file.items[0] else { panic!() };
+        assert_eq!(&text[m.features[0].span.range()], "box at (1 m, 1 m) size (2 m, 2 m)");
+        assert_eq!(&text[m.features[0].props[1].value.span().range()], "(2 m, 2 m)");
+        let Item::Mission(mi) = &p.file.items[1] else { panic!() };
+        assert_eq!(&text[mi.body[0].span.range()], "walk 1 m");
     }
 
     #[test]
