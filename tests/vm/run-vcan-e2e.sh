@@ -23,20 +23,23 @@
 #   THBIPC_VM_BUNDLE      bundle copied in as /vm/bundle.thb (default: simctl's fixture bundle)
 #   THBIPC_VM_WALK        a mission (e.g. examples/straight_walk.walk) compiled on the host with the
 #                         static thbipc (`thbipc build M -o …`) and played instead of the fixture
-#   THBIPC_VM_RUN_ARGS    extra arguments for `thbipc run` (default "--speed 0.25": under TCG on a loaded
-#                         2-core host wake-ups are up to ~25 ms late; 0.5 still tripped the watchdogs)
-#   THBIPC_VM_SIM_ARGS    extra arguments for `thbip-simctl serve` (default "--sync-timeout-ms 200")
+#   THBIPC_VM_CLOCK       icount (default: deterministic guest time) or realtime (see below)
+#   THBIPC_VM_RUN_ARGS    extra arguments for `thbipc run` (default: none; realtime: "--speed 0.25")
+#   THBIPC_VM_SIM_ARGS    extra arguments for `thbip-simctl serve` (default: none; realtime:
+#                         "--sync-timeout-ms 200")
 #   THBIPC_VM_CASES       guest cases to run (default "nominal fault sigint")
-#   THBIPC_VM_SIGINT_AFTER  seconds after its start the sigint case sends SIGINT to thbipc (default 6)
+#   THBIPC_VM_SIGINT_AFTER  seconds after its start the sigint case sends SIGINT to thbipc (default:
+#                         half the nominal case's duration)
 #   THBIPC_VM_FAULT_INJECT  --inject value of the fault case (default lost-feedback:l_knee@1.0)
 #   THBIPC_VM_FAULT_EXPECT  text the fault case's controlled-stop line must hold (default for
 #                         lost-feedback:J: "feedback lost: no feedback from MC<can_node of J> ")
-#   THBIPC_VM_WARMUP      1 (default): one `thbipc run --sim --no-sleep` first to warm TCG's code cache
+#   THBIPC_VM_WARMUP      1 (default): a 3 s unasserted CAN exchange first, to warm TCG's code cache
 #   THBIPC_VM_TIMEOUT     seconds the guest scenario may take (default 120); qemu is killed 60 s later
 #   THBIPC_VM_KERNEL_PKG  kernel package to use instead of what linux-image-amd64 depends on
 #   THBIPC_VM_QEMU        the qemu binary (default qemu-system-x86_64)
 #   THBIPC_VM_SMP, THBIPC_VM_MEM  vCPUs (default 1) and MiB (default 512)
 #   THBIPC_VM_APPEND      extra kernel command line
+#   THBIPC_VM_QEMU_ARGS   extra qemu arguments (split on spaces)
 #
 # Exit status: 0 every case passed; 1 a case failed or the VM timed out (the test's fault);
 #   2 usage; 3 "VM could not start" (no qemu, no kernel, no CAN in the VM: the machine's fault,
@@ -51,6 +54,25 @@ work=${THBIPC_VM_WORK:-$repo/target/vm}
 scenario_timeout=${THBIPC_VM_TIMEOUT:-120}
 timeout_s=$((scenario_timeout + 60)) # + boot (slow when the host is loaded) and shipping /out back
 smp=${THBIPC_VM_SMP:-1}
+# Guest clock. icount (default): guest time follows the executed instruction count (8 ns each, a
+# 125 MIPS guest) and idle time is skipped, so the playback's deadlines and watchdogs see the same
+# timing however loaded the host is; measured wake-up lateness p99 ~0.1 ms at full speed.
+# realtime: guest time is host time; on a loaded 2-core host wake-ups came 25-35 ms late and tripped
+# the watchdogs even at --speed 0.5, so that mode plays at --speed 0.25 with a 200 ms SYNC timeout.
+clock=${THBIPC_VM_CLOCK:-icount}
+case $clock in
+    icount)
+        clock_args="-icount shift=3,sleep=off"
+        default_run_args=""
+        default_sim_args=""
+        ;;
+    realtime)
+        clock_args=""
+        default_run_args="--speed 0.25"
+        default_sim_args="--sync-timeout-ms 200"
+        ;;
+    *) echo "run-vcan-e2e: THBIPC_VM_CLOCK must be icount or realtime" >&2; exit $EXIT_USAGE ;;
+esac
 mem=${THBIPC_VM_MEM:-512}
 target=x86_64-unknown-linux-gnu
 
@@ -152,7 +174,8 @@ extract_vmlinux() {
         for off in $(LC_ALL=C grep -obUaP "${magic%:*}" "$bz" 2>/dev/null | cut -d: -f1 | head -n 3); do
             tail -c +$((off + 1)) "$bz" | "$tool" -dc 2>/dev/null >"$out" || true
             if [ "$(head -c 4 "$out" | od -An -tx1 | tr -d ' \n')" = 7f454c46 ]; then
-                if command -v readelf >/dev/null && readelf -n "$out" 2>/dev/null | grep -q 'Unknown note type: (0x00000012)'; then
+                if command -v readelf >/dev/null &&
+                    case $(readelf -n "$out" 2>/dev/null) in *"Unknown note type: (0x00000012)"*) true ;; *) false ;; esac; then
                     return 0
                 fi
                 return 1
@@ -161,6 +184,14 @@ extract_vmlinux() {
     done
     return 1
 }
+
+# A fresh machine may have empty apt lists: refresh them once (as root) when something must be fetched.
+apt_has() { case $(apt-cache policy "$1" 2>/dev/null) in *"Candidate: ("* | "") return 1 ;; *Candidate:*) return 0 ;; *) return 1 ;; esac; }
+if { ! ls "$cache"/kernel/*/ok >/dev/null 2>&1 || ! ls "$cache"/debs/busybox-static_*.deb >/dev/null 2>&1; } &&
+    command -v apt-get >/dev/null && [ "$(id -u)" = 0 ] && ! { apt_has linux-image-amd64 && apt_has busybox-static; }; then
+    log "apt has no candidate for linux-image-amd64 / busybox-static: apt-get update"
+    apt-get update -qq >&2 || log "apt-get update failed; trying anyway"
+fi
 
 # The kernel: one extracted before wins (no network once cached), else the generic flavour that
 # linux-image-amd64 depends on now (not -cloud-, not -rt-: those have no vcan), else the pinned one.
@@ -189,7 +220,7 @@ if [ ! -f "$kdir/ok" ]; then
         no_vm "$kernel_deb does not contain vmlinuz and can.ko can-raw.ko can-dev.ko vcan.ko"
     cp "$kdir"/x/boot/vmlinuz-* "$kdir/vmlinuz"
     for m in can can-raw can-dev vcan; do
-        f=$(find "$kdir/x/lib/modules" -name "$m.ko*" | head -n 1)
+        f=$(find "$kdir/x/lib/modules" -name "$m.ko*" | head -n 1 || true)
         [ -n "$f" ] || no_vm "$kernel_deb has no $m.ko"
         case $f in
             *.ko) cp "$f" "$kdir/modules/$m.ko" ;;
@@ -315,17 +346,17 @@ fault_expectation() {
 {
     printf 'VM_IFACE=vcan0\n'
     printf 'VM_SCENARIO_TIMEOUT=%q\n' "$scenario_timeout"
-    printf 'VM_RUN_ARGS=%q\n' "${THBIPC_VM_RUN_ARGS---speed 0.25}"
-    printf 'VM_SIM_ARGS=%q\n' "${THBIPC_VM_SIM_ARGS---sync-timeout-ms 200}"
+    printf 'VM_RUN_ARGS=%q\n' "${THBIPC_VM_RUN_ARGS-$default_run_args}"
+    printf 'VM_SIM_ARGS=%q\n' "${THBIPC_VM_SIM_ARGS-$default_sim_args}"
     printf 'VM_CASES=%q\n' "${THBIPC_VM_CASES:-nominal fault sigint}"
     printf 'VM_FAULT_INJECT=%q\n' "$fault_inject"
     printf 'VM_FAULT_EXPECT=%q\n' "${THBIPC_VM_FAULT_EXPECT:-$(fault_expectation "$fault_inject")}"
     printf 'VM_WARMUP=%q\n' "${THBIPC_VM_WARMUP:-1}"
-    printf 'VM_SIGINT_AFTER=%q\n' "${THBIPC_VM_SIGINT_AFTER:-6}"
+    printf 'VM_SIGINT_AFTER=%q\n' "${THBIPC_VM_SIGINT_AFTER:-}"
 } >"$root/vm/env"
 initrd=$work/initramfs.cpio
 (cd "$root" && find . | sort | "$busybox" cpio -o -H newc -R 0:0 >"$initrd" 2>/dev/null)
-log "initramfs $(($(stat -c %s "$initrd") / 1024)) KiB ($(elapsed) s)"
+log "initramfs $(($(stat -c %s "$initrd") / 1024)) KiB, guest clock $clock ($(elapsed) s)"
 
 # ---------------------------------------------------------------------------------------------------
 # Boot. Console on ttyS0 -> console.log; /out comes back base64 on ttyS1 -> out.b64.
@@ -337,9 +368,15 @@ console=$out/console.log
 : >"$console"
 kernel_args=${THBIPC_VM_APPEND-}
 t_boot=$(date +%s.%N)
+# Wall-clock time to /init (guest uptime is virtual under icount): a watcher polls the console file.
+(
+    while ! grep -qa 'VM-INIT: started' "$console" 2>/dev/null; do sleep 0.2; done
+    date +%s.%N >"$out/init.wall"
+) &
+watcher=$!
 set +e
 timeout -k 5 "$timeout_s" "$qemu" \
-    -accel tcg -smp "$smp" -m "$mem" \
+    -accel tcg -smp "$smp" -m "$mem" $clock_args ${THBIPC_VM_QEMU_ARGS:-} \
     -nodefaults -no-user-config -display none -no-reboot \
     -kernel "$kernel_image" -initrd "$initrd" \
     -append "console=ttyS0 quiet loglevel=4 panic=-1 rdinit=/init ${kernel_args}" \
@@ -347,10 +384,17 @@ timeout -k 5 "$timeout_s" "$qemu" \
     </dev/null >"$out/qemu.txt" 2>&1
 qemu_rc=$?
 set -e
+kill "$watcher" 2>/dev/null || true
+wait "$watcher" 2>/dev/null || true
+init_wall=$( [ -s "$out/init.wall" ] && awk -v a="$t_boot" -v b="$(cat "$out/init.wall")" 'BEGIN { printf "%.1f", b - a }' || echo "?")
 vm_s=$(awk -v a="$t_boot" -v b="$(date +%s.%N)" 'BEGIN { printf "%.1f", b - a }')
 
+# One cleaned copy (no CR, no terminal escapes) for printing and parsing; files, not pipes into
+# `head`, so that pipefail never sees a SIGPIPE.
+text=$out/console.txt
+tr -d '\r' <"$console" | sed 's/\x1b\[[0-9;?]*[a-zA-Z]//g' >"$text"
 echo "----- VM console ($console) -----"
-tr -d '\r' <"$console" | sed 's/\x1b\[[0-9;?]*[a-zA-Z]//g; s/^/vm| /'
+sed 's/^/vm| /' "$text"
 echo "----- end of VM console -----"
 
 if [ -s "$out/out.b64" ]; then
@@ -360,7 +404,7 @@ if [ -s "$out/out.b64" ]; then
         log "guest /out copied to $out/files"
 fi
 
-marker() { tr -d '\r' <"$console" | sed -n "s/^$1 *//p" | head -n 1; }
+marker() { sed -n "/^$1/{s/^$1 *//p;q;}" "$text"; }
 started=$(marker 'VM-INIT: started')
 if [ -z "$started" ]; then
     qemu_msg=$(tail -n 3 "$out/qemu.txt" 2>/dev/null | tr '\n' ' ')
@@ -374,14 +418,14 @@ vm_error=$(marker 'VM-INIT-ERROR:')
 result=$(marker 'VM-RESULT:')
 boot_s=$(echo "$started" | sed -n 's/.*uptime=\([0-9.]*\).*/\1/p')
 ready_s=$(marker 'VM-CAN-READY' | sed -n 's/.*uptime=\([0-9.]*\).*/\1/p')
-log "timing: /init at ${boot_s:-?} s guest uptime, vcan0 ready at ${ready_s:-?} s, VM wall ${vm_s} s, total $(elapsed) s"
+log "timing: qemu start to /init ${init_wall} s wall (guest uptime ${boot_s:-?} s, vcan0 ready at ${ready_s:-?} s, $clock clock), VM wall ${vm_s} s, total $(elapsed) s"
 
 if [ -z "$result" ]; then
     echo "run-vcan-e2e: FAILED: the VM gave no result within ${timeout_s} s (qemu exit $qemu_rc): the scenario hung?" >&2
     exit $EXIT_FAIL
 fi
 code=${result%% *}
-grep -a '^CASE ' "$console" | tr -d '\r' | sed 's/^/run-vcan-e2e: /' || true
+sed -n 's/^CASE /run-vcan-e2e: CASE /p' "$text"
 if [ "$code" = 0 ]; then
     log "PASSED (SocketCAN end to end on vcan0 in the VM)"
     exit 0

@@ -83,6 +83,7 @@ run_case() {
     wait "$run"
     run_rc=$?
     end=$(cut -d' ' -f1 /proc/uptime)
+    [ "$name" = nominal ] && nominal_s=$(awk -v a="$start" -v b="$end" 'BEGIN { printf "%.2f", b - a }')
     wait "$sim"
     sim_rc=$?
     frames=$(count_frames "$dir/run.log")
@@ -151,20 +152,34 @@ else
 fi
 echo "=== bundle: $bundle ($(wc -c <"$bundle") bytes)"
 
-# Warm-up: under TCG the first execution of any code is translated first, which made the first cycles
-# of a cold `thbipc run` wake up tens of ms late (a deadline-miss fault). Translations are keyed by
-# the guest-physical page, so one run of the same binary on the in-process simulator (same player
-# code, no sleeping) makes the CAN run's first cycles as fast as its later ones.
+# Warm-up (not asserted): under TCG the first execution of any code is translated first, so a cold
+# `thbipc run` and a cold `thbip-simctl` answer their first cycles tens of ms late, which tripped the
+# deadline and feedback watchdogs before anything moved. Translations are keyed by guest-physical
+# page and the binaries stay in the page cache, so one short exchange over vcan0 (precheck, enable,
+# ramp, play, Ctrl-C stop) makes every code path of both warm for the cases below.
 if [ "${VM_WARMUP:-1}" = 1 ]; then
-    thbipc run "$bundle" --sim --no-sleep >/out/warmup.txt 2>&1
-    echo "=== warm-up: thbipc run --sim --no-sleep exit $?"
+    mkdir -p /out/warmup
+    # shellcheck disable=SC2086
+    thbip-simctl serve --can "$iface" --idle-exit 1 $VM_SIM_ARGS >/out/warmup/simctl.txt 2>&1 &
+    sim=$!
+    wait_for_listener "$sim"
+    # shellcheck disable=SC2086
+    thbipc run "$bundle" --can "$iface" $VM_RUN_ARGS >/out/warmup/run.txt 2>&1 &
+    run=$!
+    sleep 3
+    kill -INT "$run" 2>/dev/null
+    wait "$run"
+    rc=$?
+    wait "$sim"
+    echo "=== warm-up (not asserted): thbipc run --can, SIGINT after 3 s: exit $rc, $(sed -n 's/^run summary: //p' /out/warmup/run.txt)"
 fi
 
 for c in ${VM_CASES:-nominal fault sigint}; do
     case $c in
         nominal) run_case nominal 0 "" ;;
         fault) run_case fault 3 "--inject ${VM_FAULT_INJECT:-lost-feedback:l_knee@1.0}" ;;
-        sigint) run_case sigint 4 "" "${VM_SIGINT_AFTER:-6}" ;;
+        # Mid-walk: half the nominal run's length (whatever the clock mode and speed), else 2 s.
+        sigint) run_case sigint 4 "" "${VM_SIGINT_AFTER:-$(awk -v d="${nominal_s:-4}" 'BEGIN { printf "%.2f", d / 2 }')}" ;;
         *) fail "$c" "unknown case (VM_CASES)" ;;
     esac
 done
