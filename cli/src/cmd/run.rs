@@ -114,7 +114,7 @@ fn run_inner(args: RunArgs) -> Result<u8, RuntimeError> {
     };
 
     if args.dry_run {
-        let report = runtime::dryrun::check(&playable, &robot, &layout, &Default::default()).map_err(|e| usage(e))?;
+        let report = runtime::dryrun::check(&playable, &robot, &layout, &Default::default()).map_err(usage)?;
         if let Some(mut out) = log {
             let mut capture = runtime::transport::CaptureTransport::default();
             for k in 0..playable.sample_count() {
@@ -128,7 +128,12 @@ fn run_inner(args: RunArgs) -> Result<u8, RuntimeError> {
             w.flush().map_err(|e| usage(format!("writing the log: {e}")))?;
         }
         let _ = write!(std::io::stdout(), "{report}");
-        return Ok(if report.ok() { 0 } else { 1 });
+        if !report.ok() {
+            let n: usize = report.counts.values().sum();
+            eprintln!("thbipc run: error[{}]: dry run found {n} violations", load::E_DRY_RUN);
+            return Ok(1);
+        }
+        return Ok(0);
     }
 
     let mut cfg = PlayConfig::for_robot(&robot);
@@ -168,5 +173,10 @@ fn run_inner(args: RunArgs) -> Result<u8, RuntimeError> {
     // A closed stdout (e.g. `| head`) must not turn a finished run into a panic.
     let _ = write!(std::io::stdout(), "{summary}");
     let _ = std::io::stdout().flush();
+    if let Some(f) = summary.faults.first()
+        && matches!(summary.ending, runtime::player::Ending::Fault(_))
+    {
+        eprintln!("thbipc run: error[{}]: {}: {} ({})", load::E_RUN_FAULT, f.code.name(), f.detail, f.action);
+    }
     Ok(summary.ending.exit_code())
 }
