@@ -6,6 +6,7 @@ pub mod explain;
 pub mod export;
 pub mod fmt;
 pub mod inspect;
+pub mod plot;
 pub mod robot;
 pub mod run;
 
@@ -27,9 +28,6 @@ pub fn dispatch(command: Command) -> u8 {
             export::export(&input, csv.as_deref(), footsteps.as_deref(), diag.format)
         }
         Command::Explain { code } => explain::run(&code),
-        _ => {
-            eprintln!("thbipc: this subcommand is not built yet");
-            EXIT_USAGE
-        }
+        Command::Plot { file, output, diag } => plot::run(&file, &output, diag.format),
     }
 }

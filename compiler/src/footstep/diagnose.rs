@@ -116,7 +116,9 @@ pub fn find_blocker(terrain: &Terrain, params: &FootstepParams, start: [f64; 2],
     }
     // Widest way: max-bottleneck path over the clearance from impassable cells.
     let seed: Vec<bool> = (0..map.nx * map.ny)
-        .map(|i| !(map.kind[i] == CellKind::Standable || passable(map, i, 0, over_mm) && map.kind[i] != CellKind::Unknown))
+        .map(|i| {
+            !(map.kind[i] == CellKind::Standable || passable(map, i, 0, over_mm) && map.kind[i] != CellKind::Unknown)
+        })
         .collect();
     let dt = distance_transform(&seed, map.nx, map.ny);
     let needed = params.sole_length().min(params.stance_width + params.sole_width()) + 2.0 * params.clearance;
@@ -202,10 +204,20 @@ pub fn exhausted(
                     width, needed
                 )
             };
-            Diagnostic::error("E0406", msg, span, "no passage to this goal").with_help("widen the passage or choose another goal")
+            Diagnostic::error("E0406", msg, span, "no passage to this goal")
+                .with_help("widen the passage or choose another goal")
         }
         Blocker::Other => {
-            let names = ["off map", "on obstacle", "uneven", "too close", "feet overlap", "rise", "swing blocked", "no height change"];
+            let names = [
+                "off map",
+                "on obstacle",
+                "uneven",
+                "too close",
+                "feet overlap",
+                "rise",
+                "swing blocked",
+                "no height change",
+            ];
             let mut parts: Vec<String> = Vec::new();
             for (i, n) in names.iter().enumerate() {
                 if rejects.counts[i] > 0 {

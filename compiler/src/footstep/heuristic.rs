@@ -28,12 +28,24 @@ pub struct DistanceToGoal {
     dist: Vec<f32>,
     goal: [f64; 2],
     goal_radius: f64,
+    /// Goal ankle positions (left, right) and how far a goal foothold may lie from them.
+    feet: [[f64; 2]; 2],
+    foot_radius: f64,
 }
 
 impl DistanceToGoal {
     /// `goal_radius`: every goal ankle position lies within this distance of `goal` (m);
     /// `step_over`: the swing's step-over height (m).
-    pub fn new(terrain: &Terrain, goal: [f64; 2], goal_radius: f64, step_over: f64) -> DistanceToGoal {
+    /// `feet`: the nominal goal ankle positions (left, right); a goal foothold lies within
+    /// `foot_radius` of its own.
+    pub fn new(
+        terrain: &Terrain,
+        goal: [f64; 2],
+        goal_radius: f64,
+        feet: [[f64; 2]; 2],
+        foot_radius: f64,
+        step_over: f64,
+    ) -> DistanceToGoal {
         let map = terrain.map;
         if !map.bounded {
             return DistanceToGoal {
@@ -45,6 +57,8 @@ impl DistanceToGoal {
                 dist: vec![],
                 goal,
                 goal_radius,
+                feet,
+                foot_radius,
             };
         }
         let factor = (0.05 / map.resolution).round().max(1.0) as usize;
@@ -122,7 +136,7 @@ impl DistanceToGoal {
                 }
             }
         }
-        DistanceToGoal { bounded: true, origin: map.origin, cell, nx, ny, dist, goal, goal_radius }
+        DistanceToGoal { bounded: true, origin: map.origin, cell, nx, ny, dist, goal, goal_radius, feet, foot_radius }
     }
 
     /// A lower bound (m) on the length of any ankle path from `(x, y)` into the goal disk;
@@ -143,6 +157,16 @@ impl DistanceToGoal {
             return f64::INFINITY;
         }
         ((d - 2.0 * std::f64::consts::SQRT_2 * self.cell) / OCTILE).max(euclid)
+    }
+
+    /// A lower bound (m) on the path length of the `left` (or right) ankle from `(x, y)` to any
+    /// goal foothold of that foot: the geodesic bound, or the straight distance to the foot's own
+    /// goal disk, whichever is larger.
+    #[inline]
+    pub fn foot_lower_bound(&self, x: f64, y: f64, left: bool) -> f64 {
+        let g = self.feet[if left { 0 } else { 1 }];
+        let own = ((x - g[0]).hypot(y - g[1]) - self.foot_radius).max(0.0);
+        self.lower_bound(x, y).max(own)
     }
 
     pub fn memory_bytes(&self) -> usize {

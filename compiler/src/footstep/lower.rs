@@ -46,7 +46,11 @@ pub fn plan_mission_detailed(
     options: &PlanOptions,
 ) -> PlanOutcome {
     let mut outcome = PlanOutcome {
-        plan: MotionPlan { start: [zero_hold(Foot::Left), zero_hold(Foot::Right)], actions: vec![], navigation: vec![] },
+        plan: MotionPlan {
+            start: [zero_hold(Foot::Left), zero_hold(Foot::Right)],
+            actions: vec![],
+            navigation: vec![],
+        },
         diagnostics: vec![],
         navigations: vec![],
     };
@@ -58,14 +62,19 @@ pub fn plan_mission_detailed(
         Ok(m) => m,
         Err(e) => {
             outcome.diagnostics.push(
-                Diagnostic::error("E0412", format!("transition model for `{}`: {e}", mission.robot), mission.robot_span, "this robot")
-                    .with_help("the stdlib ships `transitions/<robot>.toml` for each robot"),
+                Diagnostic::error(
+                    "E0412",
+                    format!("transition model for `{}`: {e}", mission.robot),
+                    mission.robot_span,
+                    "this robot",
+                )
+                .with_help("the stdlib ships `transitions/<robot>.toml` for each robot"),
             );
             return outcome;
         }
     };
     let radius = super::validity::check_radius(params, world.resolution);
-    let terrain = Terrain::new(world, radius, params.flatness);
+    let terrain = Terrain::new(world, radius, swing_radius(params, world.resolution), params.flatness);
     let ctx = Ctx { terrain: &terrain, params, model: &model, options };
     // The start stance: feet side by side at the start pose, the gait's stance width apart.
     let s = mission.start;
@@ -105,6 +114,11 @@ pub fn plan_mission_detailed(
     outcome
 }
 
+/// Half width of the swing corridor plus a cell: the radius of the terrain's swing window.
+pub fn swing_radius(params: &FootstepParams, resolution: f64) -> f64 {
+    params.sole_inner.max(params.sole_outer) + resolution
+}
+
 fn zero_hold(foot: Foot) -> Foothold {
     Foothold { foot, x: 0.0, y: 0.0, z: 0.0, yaw: 0.0 }
 }
@@ -139,7 +153,14 @@ enum StepError {
 
 /// Check a step of `foot` to `(x, y, yaw)` from the current stance: a valid foothold, the soles
 /// apart, the rise, the swing, and the placement inside the reachable area of the model.
-fn check_step(ctx: &Ctx, stance: &[Foothold; 2], foot: Foot, x: f64, y: f64, yaw: f64) -> Result<(Foothold, f64), StepError> {
+fn check_step(
+    ctx: &Ctx,
+    stance: &[Foothold; 2],
+    foot: Foot,
+    x: f64,
+    y: f64,
+    yaw: f64,
+) -> Result<(Foothold, f64), StepError> {
     let p = ctx.params;
     let support = stance[idx(other(foot))];
     let from = stance[idx(foot)];
@@ -163,7 +184,9 @@ fn check_step(ctx: &Ctx, stance: &[Foothold; 2], foot: Foot, x: f64, y: f64, yaw
         dyaw = -dyaw;
     }
     let step_change = rise.abs() * 1000.0 > ctx.terrain.tol_mm as f64;
-    if !ctx.model.reachable.contains(lx, ly, dyaw, step_change) || lx.hypot(ly) > p.max_step_length.hypot(p.max_step_width) {
+    if !ctx.model.reachable.contains(lx, ly, dyaw, step_change)
+        || lx.hypot(ly) > p.max_step_length.hypot(p.max_step_width)
+    {
         return Err(StepError::Reach { x: lx, y: ly, yaw: dyaw });
     }
     let zt = crate::world::mm(from.z.max(z as f64 / 1000.0));
@@ -243,17 +266,33 @@ fn lower_statement(
             });
             Ok(())
         }
-        Motion::Walk { distance, direction } => walk(ctx, stance, out, index, span, *distance, *direction, st.gait.step_length, "walk"),
+        Motion::Walk { distance, direction } => {
+            walk(ctx, stance, out, index, span, *distance, *direction, st.gait.step_length, "walk")
+        }
         Motion::Turn { angle } => turn(ctx, stance, out, index, span, *angle, st.gait.max_turn_per_step),
         Motion::Sidestep { distance } => sidestep(ctx, stance, out, index, span, *distance),
         Motion::Stairs { up, steps } => climb(ctx, stance, out, index, span, *up, Some(*steps), st.gait.step_length),
         Motion::Platform { up } => climb(ctx, stance, out, index, span, *up, None, st.gait.step_length),
         Motion::Navigate { goal, planner, deadline } => {
             let deadline = deadline.unwrap_or(ctx.options.default_deadline);
-            let nav = navigate(ctx.terrain, ctx.params, ctx.model, ctx.options, *stance, *goal, *planner, deadline, index, span);
+            let nav = navigate(
+                ctx.terrain,
+                ctx.params,
+                ctx.model,
+                ctx.options,
+                *stance,
+                *goal,
+                *planner,
+                deadline,
+                index,
+                span,
+            );
             for (hold, high) in &nav.steps {
                 stance[idx(hold.foot)] = *hold;
-                out.plan.actions.push(PlannedAction { action: Action::Step { to: *hold, obstacle_height: *high }, statement: index });
+                out.plan.actions.push(PlannedAction {
+                    action: Action::Step { to: *hold, obstacle_height: *high },
+                    statement: index,
+                });
             }
             out.plan.navigation.push(nav.report.clone());
             let failure = nav.failure.clone();
@@ -284,9 +323,15 @@ fn walk(
         return Ok(());
     }
     if !(step_length > 0.0 && distance.is_finite() && direction.is_finite()) {
-        return Err(Diagnostic::error("E0410", format!("{what}: the step length must be positive"), span, "this statement"));
+        return Err(Diagnostic::error(
+            "E0410",
+            format!("{what}: the step length must be positive"),
+            span,
+            "this statement",
+        ));
     }
-    let (distance, direction) = if distance < 0.0 { (-distance, direction + std::f64::consts::PI) } else { (distance, direction) };
+    let (distance, direction) =
+        if distance < 0.0 { (-distance, direction + std::f64::consts::PI) } else { (distance, direction) };
     let heading = stance[0].yaw;
     let n = (distance / step_length - 1e-9).ceil().max(1.0) as usize;
     let stride = distance / n as f64;
@@ -364,7 +409,9 @@ fn sidestep(
     if per <= 1e-3 {
         return Err(Diagnostic::error(
             "E0410",
-            format!("sidestep: the stance is already {width:.2} m wide, the robot's lateral reach is {max_lateral:.2} m"),
+            format!(
+                "sidestep: the stance is already {width:.2} m wide, the robot's lateral reach is {max_lateral:.2} m"
+            ),
             span,
             "this statement",
         ));
@@ -452,7 +499,10 @@ fn climb(
         let thing = if steps.is_some() { "stair steps" } else { "a platform edge" };
         return Err(Diagnostic::error(
             "E0411",
-            format!("{what}: expected {wanted} {thing} {} within {probe:.1} m ahead, found {found}", if up { "up" } else { "down" }),
+            format!(
+                "{what}: expected {wanted} {thing} {} within {probe:.1} m ahead, found {found}",
+                if up { "up" } else { "down" }
+            ),
             span,
             "this statement",
         )

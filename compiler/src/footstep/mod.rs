@@ -16,6 +16,7 @@ pub mod model;
 pub mod navigate;
 pub mod params;
 pub mod rrt;
+pub mod scenarios;
 pub mod search;
 pub mod svg;
 pub mod validity;

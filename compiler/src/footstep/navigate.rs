@@ -36,7 +36,8 @@ pub struct NavOutcome {
 pub fn goal_footholds(model: &TransitionModel, goal: Pose2) -> [Foothold; 2] {
     let (s, c) = goal.yaw.sin_cos();
     let h = model.nominal_width / 2.0;
-    let at = |side: f64, foot| Foothold { foot, x: goal.x - s * side * h, y: goal.y + c * side * h, z: 0.0, yaw: goal.yaw };
+    let at =
+        |side: f64, foot| Foothold { foot, x: goal.x - s * side * h, y: goal.y + c * side * h, z: 0.0, yaw: goal.yaw };
     [at(1.0, Foot::Left), at(-1.0, Foot::Right)]
 }
 
@@ -104,7 +105,19 @@ pub fn navigate(
         return out;
     }
     let goal_radius = model.nominal_width / 2.0 + model.position + options.goal_tolerance;
-    let heuristic = DistanceToGoal::new(terrain, [goal.x, goal.y], goal_radius, params.step_over_height);
+    // A goal foothold: midpoint within the tolerance, heading within the yaw tolerance (which
+    // swings the ankle by at most half the width times the angle), lattice rounding.
+    let gf = goal_footholds(model, goal);
+    let foot_radius =
+        options.goal_tolerance + model.nominal_width / 2.0 * options.goal_yaw_tolerance + 1.5 * model.position;
+    let heuristic = DistanceToGoal::new(
+        terrain,
+        [goal.x, goal.y],
+        goal_radius,
+        [[gf[0].x, gf[0].y], [gf[1].x, gf[1].y]],
+        foot_radius,
+        params.step_over_height,
+    );
     let (max_expansions, wall) = match options.budget {
         Budget::Expansions { rate, wall_factor } => {
             (options.max_expansions.min((deadline * rate).ceil() as u64).max(1), Some((t0, deadline * wall_factor)))
@@ -187,8 +200,28 @@ pub fn navigate(
     out.report.steps = out.steps.len();
     if out.steps.is_empty() {
         out.stuck = partial.last().map(|(h, _)| [h.x, h.y]).or(Some([mid.0, mid.1]));
-        let diag = match stop {
-            Stop::Budget | Stop::Stagnated | Stop::Optimal => {
+        // A budget that ran out may hide a definite blocker (a rise, a too narrow passage):
+        // look at the map before blaming the deadline.
+        let definite = match stop {
+            Stop::Exhausted => None,
+            _ if terrain.map.bounded => match diagnose::find_blocker(terrain, params, [mid.0, mid.1], [goal.x, goal.y])
+            {
+                diagnose::Blocker::Other => None,
+                _ => Some(diagnose::exhausted(
+                    terrain,
+                    params,
+                    [mid.0, mid.1],
+                    [goal.x, goal.y],
+                    out.report.expansions,
+                    &graph.rejects,
+                    span,
+                )),
+            },
+            _ => None,
+        };
+        let diag = match (definite, stop) {
+            (Some(d), _) => d,
+            (None, Stop::Budget | Stop::Stagnated | Stop::Optimal) => {
                 let end = out.stuck.unwrap_or([mid.0, mid.1]);
                 let left_m = (end[0] - goal.x).hypot(end[1] - goal.y);
                 Diagnostic::error(
@@ -204,7 +237,7 @@ pub fn navigate(
                 )
                 .with_help("raise the deadline, try `planner rrt`, or split the route with intermediate goals")
             }
-            Stop::Exhausted => diagnose::exhausted(
+            (None, Stop::Exhausted) => diagnose::exhausted(
                 terrain,
                 params,
                 [mid.0, mid.1],

@@ -124,7 +124,8 @@ pub fn rrt(graph: &mut Graph, roots: &[u32], limits: Limits, seed: u64, bounds: 
             }
             if graph.nodes[s as usize].goal {
                 let path = graph.path(s);
-                let explored = tree.iter().map(|&id| [graph.nodes[id as usize].hold.x, graph.nodes[id as usize].hold.y]).collect();
+                let explored =
+                    tree.iter().map(|&id| [graph.nodes[id as usize].hold.x, graph.nodes[id as usize].hold.y]).collect();
                 return RrtResult {
                     path: Some(path.clone()),
                     cost: g,
@@ -146,8 +147,10 @@ pub fn rrt(graph: &mut Graph, roots: &[u32], limits: Limits, seed: u64, bounds: 
                 if let Some((tail, tail_cost)) = found {
                     let mut path = graph.path(s);
                     path.extend(tail);
-                    let explored =
-                        tree.iter().map(|&id| [graph.nodes[id as usize].hold.x, graph.nodes[id as usize].hold.y]).collect();
+                    let explored = tree
+                        .iter()
+                        .map(|&id| [graph.nodes[id as usize].hold.x, graph.nodes[id as usize].hold.y])
+                        .collect();
                     return RrtResult {
                         path: Some(path.clone()),
                         cost: g + tail_cost,
@@ -173,7 +176,12 @@ pub fn rrt(graph: &mut Graph, roots: &[u32], limits: Limits, seed: u64, bounds: 
 }
 
 /// A small weighted A* from one tree node into the goal region.
-fn connect(graph: &Graph, support: Foothold, other: Foothold, t0: Instant) -> (Option<(Vec<(Foothold, f64)>, u64)>, u64) {
+fn connect(
+    graph: &Graph,
+    support: Foothold,
+    other: Foothold,
+    t0: Instant,
+) -> (Option<(Vec<(Foothold, f64)>, u64)>, u64) {
     let options = PlanOptions { initial_epsilon: 2.0, epsilon_step: 0.0, ..graph.options.clone() };
     let heuristic: &DistanceToGoal = graph.heuristic;
     let mut local = Graph::new(graph.terrain, graph.params, graph.model, &options, heuristic, graph.goal);

@@ -212,10 +212,8 @@ impl<'a> Graph<'a> {
         self.frames.push(Frame { x: support.x, y: support.y, yaw: support.yaw });
         self.root_other.push(other);
         let z = foothold_height(self.terrain, self.params, support.foot, support.x, support.y, support.yaw)?;
-        let key = StateKey {
-            foot: FootKey { family, ix: 0, iy: 0, k: 0, left: support.foot == Foot::Left },
-            prev: ROOT,
-        };
+        let key =
+            StateKey { foot: FootKey { family, ix: 0, iy: 0, k: 0, left: support.foot == Foot::Left }, prev: ROOT };
         let hold = Foothold { z: z as f64 / 1000.0, ..support };
         let id = self.nodes.len() as u32;
         let h = self.h(&hold, &other, ROOT);
@@ -253,7 +251,10 @@ impl<'a> Graph<'a> {
             return 0;
         }
         let c = &self.options.costs;
-        let (df, dg) = (self.heuristic.lower_bound(f.x, f.y), self.heuristic.lower_bound(g.x, g.y));
+        let (df, dg) = (
+            self.heuristic.foot_lower_bound(f.x, f.y, f.foot == Foot::Left),
+            self.heuristic.foot_lower_bound(g.x, g.y, g.foot == Foot::Left),
+        );
         if !df.is_finite() || !dg.is_finite() {
             return u64::MAX;
         }
@@ -299,9 +300,10 @@ impl<'a> Graph<'a> {
         let f = node.key.foot;
         let placing_left = !f.left;
         let reach = self.model.max_reach();
-        let near_goal = (node.hold.x - self.goal.pose.x).hypot(node.hold.y - self.goal.pose.y)
-            <= 2.0 * reach + self.goal.tolerance;
-        let clear_area = self.terrain.clearance(node.hold.x, node.hold.y) >= reach + self.params.sole_radius() + self.params.clearance;
+        let near_goal =
+            (node.hold.x - self.goal.pose.x).hypot(node.hold.y - self.goal.pose.y) <= 2.0 * reach + self.goal.tolerance;
+        let clear_area = self.terrain.clearance(node.hold.x, node.hold.y)
+            >= reach + self.params.sole_radius() + self.params.clearance;
         let (mut tried, mut valid) = (0usize, 0usize);
         let mut start = 0usize;
         for level in 0..4 {
@@ -375,7 +377,8 @@ impl<'a> Graph<'a> {
                 return false;
             }
         };
-        let hold = Foothold { foot: if placing_left { Foot::Left } else { Foot::Right }, x, y, z: z as f64 / 1000.0, yaw };
+        let hold =
+            Foothold { foot: if placing_left { Foot::Left } else { Foot::Right }, x, y, z: z as f64 / 1000.0, yaw };
         let c = &self.options.costs;
         let swing_mm = ((x - other.x).hypot(y - other.y) * 1000.0).round() as u64;
         let clearance = self.terrain.clearance(x, y) - self.params.sole_radius();

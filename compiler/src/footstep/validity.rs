@@ -122,6 +122,56 @@ pub fn soles_too_close(a: &SoleRect, b: &SoleRect, gap: f64) -> bool {
     true
 }
 
+/// Visit every cell whose centre lies in the convex quadrilateral `quad` (counter-clockwise or
+/// clockwise), row by row: for each row of cell centres the quad's x-interval is computed from
+/// its edges, so only the cells inside are touched.
+pub fn for_cells_in_quad(map: &crate::world::GridMap, quad: &[[f64; 2]; 4], mut f: impl FnMut(usize, usize) -> bool) {
+    let res = map.resolution;
+    let (mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY);
+    for p in quad {
+        y0 = y0.min(p[1]);
+        y1 = y1.max(p[1]);
+    }
+    let row = |y: f64| (y - map.origin[1]) / res - 0.5;
+    let iy0 = row(y0).ceil().max(0.0) as usize;
+    let iy1 = row(y1).floor();
+    if iy1 < 0.0 {
+        return;
+    }
+    let iy1 = (iy1 as usize).min(map.ny.saturating_sub(1));
+    for iy in iy0..=iy1 {
+        let cy = map.origin[1] + (iy as f64 + 0.5) * res;
+        let (mut xa, mut xb) = (f64::INFINITY, f64::NEG_INFINITY);
+        for e in 0..4 {
+            let (p, q) = (quad[e], quad[(e + 1) % 4]);
+            if (p[1] <= cy && q[1] >= cy) || (q[1] <= cy && p[1] >= cy) {
+                if (q[1] - p[1]).abs() < 1e-15 {
+                    xa = xa.min(p[0].min(q[0]));
+                    xb = xb.max(p[0].max(q[0]));
+                } else {
+                    let x = p[0] + (cy - p[1]) / (q[1] - p[1]) * (q[0] - p[0]);
+                    xa = xa.min(x);
+                    xb = xb.max(x);
+                }
+            }
+        }
+        if xa > xb {
+            continue;
+        }
+        let col = |x: f64| (x - map.origin[0]) / res - 0.5;
+        let ix0 = col(xa).ceil().max(0.0) as usize;
+        let ix1 = col(xb).floor();
+        if ix1 < 0.0 {
+            continue;
+        }
+        for ix in ix0..=(ix1 as usize).min(map.nx.saturating_sub(1)) {
+            if !f(ix, iy) {
+                return;
+            }
+        }
+    }
+}
+
 /// Radius around the ankle point that holds every cell the exact check looks at, for sizing
 /// the terrain windows (m).
 pub fn check_radius(params: &FootstepParams, resolution: f64) -> f64 {
@@ -191,7 +241,8 @@ pub fn foothold_height_exact(terrain: &Terrain, params: &FootstepParams, sole: &
                 lo = lo.min(h);
                 hi = hi.max(h);
             } else {
-                let inside_ring = lx >= r[0] - m - grow && lx <= r[1] + m + grow && ly >= r[2] - m - grow && ly <= r[3] + m + grow;
+                let inside_ring =
+                    lx >= r[0] - m - grow && lx <= r[1] + m + grow && ly >= r[2] - m - grow && ly <= r[3] + m + grow;
                 let h = if kind == CellKind::Unknown { WALL_MM as i32 } else { h };
                 if inside_ring && ring.is_none_or(|(best, _, _)| h > best) {
                     ring = Some((h, cx, cy));
@@ -236,7 +287,7 @@ pub fn swing_clearance(
     let mut fast = true;
     for i in 0..=n {
         let t = i as f64 / n as f64;
-        let w = terrain.window_high(from.0 + t * dx, from.1 + t * dy);
+        let w = terrain.swing_high(from.0 + t * dx, from.1 + t * dy);
         if w > z_top.saturating_add(tol) {
             fast = false;
             break;
@@ -250,28 +301,23 @@ pub fn swing_clearance(
     let half = params.sole_inner.max(params.sole_outer);
     let (ux, uy) = if len > 1e-12 { (dx / len, dy / len) } else { (1.0, 0.0) };
     let grow = 0.5 * res * (ux.abs() + uy.abs());
+    let (a, w) = (grow, half + grow);
+    let quad = [
+        [from.0 - ux * a + uy * w, from.1 - uy * a - ux * w],
+        [to.0 + ux * a + uy * w, to.1 + uy * a - ux * w],
+        [to.0 + ux * a - uy * w, to.1 + uy * a + ux * w],
+        [from.0 - ux * a - uy * w, from.1 - uy * a + ux * w],
+    ];
     let mut best: Option<(i16, f64, f64)> = None;
-    let reach = half + grow;
-    let (x0, x1) = (from.0.min(to.0) - reach, from.0.max(to.0) + reach);
-    let (y0, y1) = (from.1.min(to.1) - reach, from.1.max(to.1) + reach);
-    let clampx = |v: f64| (((v - map.origin[0]) / res).floor().max(0.0) as usize).min(map.nx - 1);
-    let clampy = |v: f64| (((v - map.origin[1]) / res).floor().max(0.0) as usize).min(map.ny - 1);
-    for iy in clampy(y0)..=clampy(y1) {
-        for ix in clampx(x0)..=clampx(x1) {
+    for_cells_in_quad(map, &quad, |ix, iy| {
+        let i = iy * map.nx + ix;
+        let h = if map.kind[i] == CellKind::Unknown { WALL_MM } else { map.height_mm[i] };
+        if best.is_none_or(|(b, _, _)| h > b) {
             let (cx, cy) = map.cell_center(ix, iy);
-            let (px, py) = (cx - from.0, cy - from.1);
-            let along = px * ux + py * uy;
-            let across = -px * uy + py * ux;
-            if along < -grow || along > len + grow || across.abs() > reach {
-                continue;
-            }
-            let i = iy * map.nx + ix;
-            let h = if map.kind[i] == CellKind::Unknown { WALL_MM } else { map.height_mm[i] };
-            if best.is_none_or(|(b, _, _)| h > b) {
-                best = Some((h, cx, cy));
-            }
+            best = Some((h, cx, cy));
         }
-    }
+        true
+    });
     let (h, x, y) = best.unwrap_or((z_top, from.0, from.1));
     let above = h as i32 - z_top as i32;
     if above > tol as i32 && above as f64 / 1000.0 > params.step_over_height + 1e-9 {

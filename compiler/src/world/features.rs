@@ -26,7 +26,13 @@ fn shape(kind: &FeatureKind) -> Result<Shape<'_>, &'static str> {
                 return Err("its size must be positive");
             }
             let standable = matches!(kind, FeatureKind::Platform { .. });
-            Ok(Shape::Rect { center: *center, half: [size[0] / 2.0, size[1] / 2.0], yaw: *yaw, height: *height, standable })
+            Ok(Shape::Rect {
+                center: *center,
+                half: [size[0] / 2.0, size[1] / 2.0],
+                yaw: *yaw,
+                height: *height,
+                standable,
+            })
         }
         FeatureKind::Polygon { points, height } => {
             if points.len() < 3 || !points.iter().all(|p| finite(p)) || !height.is_finite() {
@@ -35,7 +41,8 @@ fn shape(kind: &FeatureKind) -> Result<Shape<'_>, &'static str> {
             Ok(Shape::Polygon { points, height: *height })
         }
         FeatureKind::Stairs { at, facing, steps, rise, tread, width } => {
-            if !finite(&[at[0], at[1], *facing, *rise, *tread, *width]) || *tread <= 0.0 || *width <= 0.0 || *steps == 0 {
+            if !finite(&[at[0], at[1], *facing, *rise, *tread, *width]) || *tread <= 0.0 || *width <= 0.0 || *steps == 0
+            {
                 return Err("stairs need at least one step and a positive tread and width");
             }
             Ok(Shape::Stairs { at: *at, facing: *facing, steps: *steps, rise: *rise, tread: *tread, width: *width })

@@ -33,7 +33,11 @@ pub struct Pgm {
     pub pixels: Vec<u16>,
 }
 
-pub fn load(name: &str, file: &MapFile, read: &dyn Fn(&Path) -> std::io::Result<Vec<u8>>) -> Result<GridMap, Diagnostic> {
+pub fn load(
+    name: &str,
+    file: &MapFile,
+    read: &dyn Fn(&Path) -> std::io::Result<Vec<u8>>,
+) -> Result<GridMap, Diagnostic> {
     let err = |msg: String| Diagnostic::error("E0401", msg, file.span, "map file named here");
     let yaml_bytes = read(&file.yaml).map_err(|e| err(format!("cannot read map `{}`: {e}", file.yaml.display())))?;
     let yaml_text = String::from_utf8_lossy(&yaml_bytes);
@@ -69,7 +73,12 @@ pub fn load(name: &str, file: &MapFile, read: &dyn Fn(&Path) -> std::io::Result<
 
 fn read_pgm(path: &Path, read: &dyn Fn(&Path) -> std::io::Result<Vec<u8>>, span: Span) -> Result<Pgm, Diagnostic> {
     let bytes = read(path).map_err(|e| {
-        Diagnostic::error("E0401", format!("cannot read map image `{}`: {e}", path.display()), span, "map file named here")
+        Diagnostic::error(
+            "E0401",
+            format!("cannot read map image `{}`: {e}", path.display()),
+            span,
+            "map file named here",
+        )
     })?;
     parse_pgm(&bytes).map_err(|e| {
         Diagnostic::error("E0401", format!("map image `{}`: {e}", path.display()), span, "map file named here")
@@ -119,7 +128,8 @@ pub fn parse_yaml(text: &str) -> Result<MapYaml, String> {
         }
         let (key, value) = line.split_once(':').ok_or_else(|| format!("line {}: expected `key: value`", n + 1))?;
         let value = value.trim().trim_matches(|c| c == '"' || c == '\'');
-        let num = |v: &str| v.trim().parse::<f64>().map_err(|_| format!("line {}: `{}` is not a number", n + 1, v.trim()));
+        let num =
+            |v: &str| v.trim().parse::<f64>().map_err(|_| format!("line {}: `{}` is not a number", n + 1, v.trim()));
         match key.trim() {
             "image" => image = Some(PathBuf::from(value)),
             "resolution" => resolution = Some(num(value)?),

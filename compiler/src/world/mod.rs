@@ -129,10 +129,7 @@ impl GridMap {
     /// World centre of cell `(ix, iy)`.
     #[inline]
     pub fn cell_center(&self, ix: usize, iy: usize) -> (f64, f64) {
-        (
-            self.origin[0] + (ix as f64 + 0.5) * self.resolution,
-            self.origin[1] + (iy as f64 + 0.5) * self.resolution,
-        )
+        (self.origin[0] + (ix as f64 + 0.5) * self.resolution, self.origin[1] + (iy as f64 + 0.5) * self.resolution)
     }
 
     /// Height (mm) and kind at a world point; outside a bounded map: an unknown wall.

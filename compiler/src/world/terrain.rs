@@ -7,9 +7,9 @@
 //! - A Euclidean distance transform: distance from each cell centre to the nearest hazard cell
 //!   centre (non-standable, or next to a height step larger than the flatness tolerance).
 //!
-//! Memory: 2 + 2 + 2 bytes per cell on top of the map's 3 (9 B/cell in all): a 5 m × 5 m map at
-//! 0.01 m (250 k cells) takes 2.3 MB, a 30 m × 15 m map at 0.01 m (4.5 M cells) 40 MB and at
-//! 0.05 m (180 k cells) 1.6 MB. Time: O(cells), independent of the window size (van Herk-style
+//! Memory: 2 + 2 + 2 + 2 bytes per cell on top of the map's 3 (11 B/cell in all): a 5 m × 5 m map
+//! at 0.01 m (250 k cells) takes 2.8 MB, a 30 m × 15 m map at 0.01 m (4.5 M cells) 50 MB and at
+//! 0.05 m (180 k cells) 2 MB. Time: O(cells), independent of the window size (van Herk-style
 //! sliding extrema, Felzenszwalb–Huttenlocher distance transform).
 
 use super::{CellKind, GridMap};
@@ -23,6 +23,9 @@ pub struct Terrain<'m> {
     pub tol_mm: i16,
     win_lo: Vec<i16>,
     win_hi: Vec<i16>,
+    /// Highest surface over the smaller window of half-size `swing_window` (+∞ if not standable).
+    swing_hi: Vec<i16>,
+    pub swing_window: usize,
     /// Distance to the nearest hazard (mm, saturating at 65 m).
     clearance_mm: Vec<u16>,
 }
@@ -33,10 +36,20 @@ const HI_BLOCKED: i16 = i16::MAX;
 impl<'m> Terrain<'m> {
     /// Precompute for footholds whose sole plus margin fits in a disk of `radius` metres;
     /// `tol` is the flatness tolerance (m).
-    pub fn new(map: &'m GridMap, radius: f64, tol: f64) -> Terrain<'m> {
+    /// `swing_radius` sizes the second window used along swing paths (the swing sole's half width).
+    pub fn new(map: &'m GridMap, radius: f64, swing_radius: f64, tol: f64) -> Terrain<'m> {
         let tol_mm = (tol * 1000.0).round() as i16;
         if !map.bounded {
-            return Terrain { map, window: 0, tol_mm, win_lo: vec![], win_hi: vec![], clearance_mm: vec![] };
+            return Terrain {
+                map,
+                window: 0,
+                tol_mm,
+                win_lo: vec![],
+                win_hi: vec![],
+                swing_hi: vec![],
+                swing_window: 0,
+                clearance_mm: vec![],
+            };
         }
         let window = (radius / map.resolution + std::f64::consts::FRAC_1_SQRT_2).ceil() as usize;
         let (nx, ny) = (map.nx, map.ny);
@@ -46,6 +59,9 @@ impl<'m> Terrain<'m> {
         let mut hi: Vec<i16> = (0..nx * ny)
             .map(|i| if map.kind[i] == CellKind::Standable { map.height_mm[i] } else { HI_BLOCKED })
             .collect();
+        let swing_window = (swing_radius / map.resolution + std::f64::consts::FRAC_1_SQRT_2).ceil() as usize;
+        let mut swing_hi = hi.clone();
+        sliding_extreme_2d(&mut swing_hi, nx, ny, swing_window, true);
         sliding_extreme_2d(&mut lo, nx, ny, window, false);
         sliding_extreme_2d(&mut hi, nx, ny, window, true);
         // Windows clipped by the map border would miss the wall beyond it.
@@ -55,6 +71,9 @@ impl<'m> Terrain<'m> {
                     lo[iy * nx + ix] = LO_BLOCKED;
                     hi[iy * nx + ix] = HI_BLOCKED;
                 }
+                if ix < swing_window || iy < swing_window || ix + swing_window >= nx || iy + swing_window >= ny {
+                    swing_hi[iy * nx + ix] = HI_BLOCKED;
+                }
             }
         }
         let hazard = hazard_mask(map, tol_mm);
@@ -62,7 +81,7 @@ impl<'m> Terrain<'m> {
             .into_iter()
             .map(|d2| ((d2 as f64).sqrt() * map.resolution * 1000.0).min(65_000.0) as u16)
             .collect();
-        Terrain { map, window, tol_mm, win_lo: lo, win_hi: hi, clearance_mm }
+        Terrain { map, window, tol_mm, win_lo: lo, win_hi: hi, swing_hi, swing_window, clearance_mm }
     }
 
     /// The surface height (mm) if everything within the window around `(x, y)` is standable and
@@ -91,6 +110,19 @@ impl<'m> Terrain<'m> {
         }
     }
 
+    /// Highest surface (mm) in the swing window around `(x, y)` (+∞ if anything there is not
+    /// standable or the point is off the map).
+    #[inline]
+    pub fn swing_high(&self, x: f64, y: f64) -> i16 {
+        if !self.map.bounded {
+            return 0;
+        }
+        match self.map.cell_of(x, y) {
+            Some((ix, iy)) => self.swing_hi[iy * self.map.nx + ix],
+            None => HI_BLOCKED,
+        }
+    }
+
     /// Distance (m) from `(x, y)`'s cell centre to the nearest hazard cell centre; 0 off the map,
     /// large on the unbounded floor.
     #[inline]
@@ -105,7 +137,7 @@ impl<'m> Terrain<'m> {
     }
 
     pub fn memory_bytes(&self) -> usize {
-        self.win_lo.len() * 2 + self.win_hi.len() * 2 + self.clearance_mm.len() * 2
+        self.win_lo.len() * 2 + self.win_hi.len() * 2 + self.swing_hi.len() * 2 + self.clearance_mm.len() * 2
     }
 }
 
@@ -122,9 +154,9 @@ pub fn hazard_mask(map: &GridMap, tol_mm: i16) -> Vec<bool> {
                 continue;
             }
             let h = map.height_mm[i] as i32;
-            out[i] = [i - 1, i + 1, i - nx, i + nx].iter().any(|&j| {
-                map.kind[j] != CellKind::Standable || (map.height_mm[j] as i32 - h).abs() > tol_mm as i32
-            });
+            out[i] = [i - 1, i + 1, i - nx, i + nx]
+                .iter()
+                .any(|&j| map.kind[j] != CellKind::Standable || (map.height_mm[j] as i32 - h).abs() > tol_mm as i32);
         }
     }
     out

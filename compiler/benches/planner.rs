@@ -1,0 +1,195 @@
+//! Footstep planner benchmark: prints a table. Run: `cargo bench -p compiler --bench planner`.
+//!
+//! Four scenarios of `compiler::footstep::scenarios` (5 m × 5 m at 0.01 m, start and goal 4 m
+//! apart) plus 30 m × 15 m maps for scaling. Timing uses the wall clock (`Budget::WallClock`,
+//! deadline 2 s) and the median of `RUNS` runs; memory is the peak of heap bytes allocated during
+//! a run (a counting global allocator), with the per-map precomputation reported apart.
+
+// The counting allocator must implement the unsafe `GlobalAlloc` trait.
+#![allow(unsafe_code)]
+
+use compiler::footstep::navigate::navigate;
+use compiler::footstep::scenarios::{GOAL, SCENARIOS, START, map_decl, scenario};
+use compiler::footstep::validity::check_radius;
+use compiler::footstep::{Budget, FootstepParams, PlanOptions, TransitionModel};
+use compiler::plan::Foothold;
+use compiler::world::GridMap;
+use compiler::world::terrain::Terrain;
+use language::ir::{Feature, FeatureKind, Foot, PlannerChoice, Pose2};
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::Instant;
+
+struct Counting;
+static CURRENT: AtomicUsize = AtomicUsize::new(0);
+static PEAK: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
+        let p = unsafe { System.alloc(l) };
+        if !p.is_null() {
+            let now = CURRENT.fetch_add(l.size(), Ordering::Relaxed) + l.size();
+            PEAK.fetch_max(now, Ordering::Relaxed);
+        }
+        p
+    }
+    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
+        unsafe { System.dealloc(p, l) };
+        CURRENT.fetch_sub(l.size(), Ordering::Relaxed);
+    }
+}
+
+#[global_allocator]
+static ALLOC: Counting = Counting;
+
+const RUNS: usize = 5;
+
+fn reset_peak() -> usize {
+    let now = CURRENT.load(Ordering::Relaxed);
+    PEAK.store(now, Ordering::Relaxed);
+    now
+}
+
+fn stance(p: Pose2, w: f64) -> [Foothold; 2] {
+    let (s, c) = p.yaw.sin_cos();
+    [Foot::Left, Foot::Right].map(|foot| {
+        let side = if foot == Foot::Left { 0.5 } else { -0.5 };
+        Foothold { foot, x: p.x - s * side * w, y: p.y + c * side * w, z: 0.0, yaw: p.yaw }
+    })
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(|a, b| a.partial_cmp(b).unwrap());
+    v[v.len() / 2]
+}
+
+fn ms(v: Option<f64>) -> String {
+    v.map(|s| format!("{:.1}", s * 1000.0)).unwrap_or_else(|| "—".into())
+}
+
+struct Row {
+    first: Option<f64>,
+    optimal: Option<f64>,
+    expansions: u64,
+    steps: usize,
+    cost: f64,
+    eps: f64,
+    planner: &'static str,
+    peak: usize,
+    ok: bool,
+}
+
+fn run(map: &GridMap, planner: PlannerChoice, start: Pose2, goal: Pose2) -> (Vec<Row>, f64, usize) {
+    let params = FootstepParams::default();
+    let model = TransitionModel::stdlib("thbip2").unwrap();
+    let options = PlanOptions { budget: Budget::WallClock, ..PlanOptions::default() };
+    let base = reset_peak();
+    let t = Instant::now();
+    let terrain = Terrain::new(
+        map,
+        check_radius(&params, map.resolution),
+        params.sole_inner.max(params.sole_outer) + map.resolution,
+        params.flatness,
+    );
+    let pre = t.elapsed().as_secs_f64();
+    let pre_mem = PEAK.load(Ordering::Relaxed) - base;
+    let mut rows = Vec::new();
+    for _ in 0..RUNS {
+        let base = reset_peak();
+        let out = navigate(
+            &terrain,
+            &params,
+            &model,
+            &options,
+            stance(start, 0.10),
+            goal,
+            planner,
+            2.0,
+            0,
+            Default::default(),
+        );
+        let peak = PEAK.load(Ordering::Relaxed) - base;
+        rows.push(Row {
+            first: out.first_solution.map(|f| f.1),
+            optimal: out.optimal_at.map(|f| f.1),
+            expansions: out.report.expansions,
+            steps: out.report.steps,
+            cost: out.report.cost,
+            eps: out.report.epsilon,
+            planner: out.report.planner,
+            peak,
+            ok: out.failure.is_none(),
+        });
+    }
+    (rows, pre, pre_mem)
+}
+
+fn print(name: &str, map: &GridMap, planner: PlannerChoice, start: Pose2, goal: Pose2) {
+    let (rows, pre, pre_mem) = run(map, planner, start, goal);
+    let r = &rows[0];
+    let first = rows.iter().all(|r| r.first.is_some()).then(|| median(rows.iter().map(|r| r.first.unwrap()).collect()));
+    let opt =
+        rows.iter().all(|r| r.optimal.is_some()).then(|| median(rows.iter().map(|r| r.optimal.unwrap()).collect()));
+    let peak = rows.iter().map(|r| r.peak).max().unwrap_or(0);
+    let eps = if r.eps.is_finite() { format!("{:.2}", r.eps) } else { "∞".into() };
+    println!(
+        "| {name:<22} | {:>8} | {:>7.1} | {:>6.1} | {:>8} | {:>8} | {:>11} | {:>5} | {:>5} | {:>8.0} | {:>7.1} | {:>4} |",
+        format!("{planner:?}→{}", r.planner),
+        pre * 1000.0,
+        pre_mem as f64 / 1e6,
+        ms(first),
+        ms(opt),
+        r.expansions,
+        eps,
+        r.steps,
+        r.cost,
+        peak as f64 / 1e6,
+        if r.ok { "yes" } else { "NO" },
+    );
+}
+
+fn main() {
+    println!(
+        "Footstep planner (FootstepParams::default, stdlib thbip2 transitions, median of {RUNS} runs, wall-clock deadline 2 s)"
+    );
+    println!();
+    println!(
+        "| scenario               | planner  | pre ms  | pre MB | first ms | ε=1 ms   | expansions  | ε     | steps | cost     | peak MB | ok   |"
+    );
+    println!(
+        "|------------------------|----------|---------|--------|----------|----------|-------------|-------|-------|----------|---------|------|"
+    );
+    for name in SCENARIOS {
+        let decl = scenario(name).unwrap();
+        let map = GridMap::from_decl(&decl, &|p| std::fs::read(p)).unwrap();
+        let planners: &[PlannerChoice] = match name {
+            "strips" | "platforms" => &[PlannerChoice::AStar],
+            _ => &[PlannerChoice::Auto, PlannerChoice::AStar, PlannerChoice::Rrt],
+        };
+        for &p in planners {
+            print(name, &map, p, START, GOAL);
+        }
+    }
+    // Scaling: a 30 m × 15 m hall with pillars, across 25 m.
+    for res in [0.05, 0.01] {
+        let mut features = Vec::new();
+        for i in 0..12 {
+            for j in 0..5 {
+                let (x, y) = (3.0 + 2.0 * i as f64, 2.0 + 2.75 * j as f64);
+                features.push(Feature {
+                    kind: FeatureKind::Box {
+                        center: [x, y + 0.6 * ((i + j) % 2) as f64],
+                        size: [0.5, 0.5],
+                        yaw: 0.0,
+                        height: 0.5,
+                    },
+                    span: Default::default(),
+                });
+            }
+        }
+        let decl = map_decl("hall", [30.0, 15.0], res, features);
+        let map = GridMap::from_decl(&decl, &|p| std::fs::read(p)).unwrap();
+        let (start, goal) = (Pose2 { x: 1.0, y: 7.5, yaw: 0.0 }, Pose2 { x: 26.0, y: 7.0, yaw: 0.0 });
+        print(&format!("hall 30×15 m @ {res} m"), &map, PlannerChoice::AStar, start, goal);
+    }
+}

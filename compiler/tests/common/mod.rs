@@ -1,0 +1,202 @@
+//! An independent footstep-plan checker for the planner tests. It shares no code with the
+//! planner's validity module: it samples the sole, the clearance band and the swing corridor on a
+//! 2 mm grid of points and reads the raw map cells under them, and it checks navigate steps
+//! against the transition model's placements as written in the stdlib file.
+#![allow(dead_code)]
+
+use compiler::footstep::{FootstepParams, TransitionModel};
+use compiler::plan::{Action, Foothold, MotionPlan};
+use compiler::world::{CellKind, GridMap};
+use language::ir::Foot;
+
+const SAMPLE: f64 = 0.002;
+
+fn cell(map: &GridMap, x: f64, y: f64) -> (i32, CellKind) {
+    let (h, k) = map.sample(x, y);
+    (h as i32, k)
+}
+
+fn rect(p: &FootstepParams, foot: Foot) -> [f64; 4] {
+    match foot {
+        Foot::Left => [-p.sole_heel, p.sole_toe, -p.sole_inner, p.sole_outer],
+        Foot::Right => [-p.sole_heel, p.sole_toe, -p.sole_outer, p.sole_inner],
+    }
+}
+
+/// Points of the rectangle `r` (foot frame) grown by `grow`, in the world.
+fn points(h: &Foothold, r: [f64; 4], grow: f64) -> Vec<(f64, f64, bool)> {
+    let (s, c) = h.yaw.sin_cos();
+    let mut out = Vec::new();
+    let nx = ((r[1] - r[0] + 2.0 * grow) / SAMPLE).ceil() as usize;
+    let ny = ((r[3] - r[2] + 2.0 * grow) / SAMPLE).ceil() as usize;
+    for i in 0..=nx {
+        for j in 0..=ny {
+            let lx = r[0] - grow + (r[1] - r[0] + 2.0 * grow) * i as f64 / nx as f64;
+            let ly = r[2] - grow + (r[3] - r[2] + 2.0 * grow) * j as f64 / ny as f64;
+            let inside = lx >= r[0] && lx <= r[1] && ly >= r[2] && ly <= r[3];
+            out.push((h.x + c * lx - s * ly, h.y + s * lx + c * ly, inside));
+        }
+    }
+    out
+}
+
+/// Check one foothold: on standable cells of one height equal to `z`, nothing higher nearby.
+pub fn check_foothold(map: &GridMap, p: &FootstepParams, h: &Foothold) -> Result<(), String> {
+    let tol = (p.flatness * 1000.0).round() as i32 + 1;
+    let (mut lo, mut hi) = (i32::MAX, i32::MIN);
+    let pts = points(h, rect(p, h.foot), p.clearance);
+    for &(x, y, inside) in &pts {
+        let (z, k) = cell(map, x, y);
+        if inside {
+            if k != CellKind::Standable {
+                return Err(format!("sole on {k:?} at ({x:.3}, {y:.3})"));
+            }
+            lo = lo.min(z);
+            hi = hi.max(z);
+        }
+    }
+    if hi - lo > tol {
+        return Err(format!("uneven sole: {lo}..{hi} mm"));
+    }
+    if ((h.z * 1000.0).round() as i32 - hi).abs() > 1 {
+        return Err(format!("foothold z {} but ground {} mm", h.z, hi));
+    }
+    for &(x, y, inside) in &pts {
+        let (z, k) = cell(map, x, y);
+        if !inside && (k == CellKind::Unknown || z > hi + tol) {
+            return Err(format!("{k:?} of {z} mm within the clearance at ({x:.3}, {y:.3})"));
+        }
+    }
+    Ok(())
+}
+
+fn seg_dist(a: [f64; 2], b: [f64; 2], p: [f64; 2]) -> f64 {
+    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+    let t = (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / (dx * dx + dy * dy)).clamp(0.0, 1.0);
+    (a[0] + t * dx - p[0]).hypot(a[1] + t * dy - p[1])
+}
+
+fn corners(p: &FootstepParams, h: &Foothold) -> Vec<[f64; 2]> {
+    let r = rect(p, h.foot);
+    let (s, c) = h.yaw.sin_cos();
+    [[r[0], r[2]], [r[1], r[2]], [r[1], r[3]], [r[0], r[3]]]
+        .iter()
+        .map(|[lx, ly]| [h.x + c * lx - s * ly, h.y + s * lx + c * ly])
+        .collect()
+}
+
+fn inside(poly: &[[f64; 2]], q: [f64; 2]) -> bool {
+    let mut sign = 0.0;
+    for i in 0..4 {
+        let (a, b) = (poly[i], poly[(i + 1) % 4]);
+        let cross = (b[0] - a[0]) * (q[1] - a[1]) - (b[1] - a[1]) * (q[0] - a[0]);
+        if sign == 0.0 {
+            sign = cross.signum();
+        } else if cross.signum() != sign && cross.abs() > 1e-12 {
+            return false;
+        }
+    }
+    true
+}
+
+/// Smallest distance between two soles (0 if they overlap).
+pub fn sole_distance(p: &FootstepParams, a: &Foothold, b: &Foothold) -> f64 {
+    let (ca, cb) = (corners(p, a), corners(p, b));
+    if ca.iter().any(|q| inside(&cb, *q)) || cb.iter().any(|q| inside(&ca, *q)) {
+        return 0.0;
+    }
+    let mut d = f64::INFINITY;
+    for i in 0..4 {
+        for q in &cb {
+            d = d.min(seg_dist(ca[i], ca[(i + 1) % 4], *q));
+        }
+        for q in &ca {
+            d = d.min(seg_dist(cb[i], cb[(i + 1) % 4], *q));
+        }
+    }
+    d
+}
+
+/// Highest terrain (mm, unknown = huge) in the swing corridor between two ankle points.
+pub fn corridor_high(map: &GridMap, p: &FootstepParams, a: &Foothold, b: &Foothold) -> i32 {
+    let (dx, dy) = (b.x - a.x, b.y - a.y);
+    let len = dx.hypot(dy);
+    let half = p.sole_inner.max(p.sole_outer);
+    let (ux, uy) = if len > 1e-9 { (dx / len, dy / len) } else { (1.0, 0.0) };
+    let mut high = i32::MIN;
+    let n = (len / SAMPLE).ceil() as usize;
+    let m = (2.0 * half / SAMPLE).ceil() as usize;
+    for i in 0..=n {
+        for j in 0..=m {
+            let t = len * i as f64 / n.max(1) as f64;
+            let o = -half + 2.0 * half * j as f64 / m as f64;
+            let (x, y) = (a.x + ux * t - uy * o, a.y + uy * t + ux * o);
+            let (z, k) = cell(map, x, y);
+            high = high.max(if k == CellKind::Unknown { 100_000 } else { z });
+        }
+    }
+    high
+}
+
+/// Whether a relative placement matches one of the model's (mirrored for the right foot),
+/// within the lattice rounding.
+pub fn in_model(model: &TransitionModel, support: &Foothold, to: &Foothold) -> bool {
+    let (s, c) = support.yaw.sin_cos();
+    let (dx, dy) = (to.x - support.x, to.y - support.y);
+    let (lx, mut ly) = (c * dx + s * dy, -s * dx + c * dy);
+    let mut dyaw = to.yaw - support.yaw;
+    dyaw = (dyaw + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
+    if to.foot == Foot::Right {
+        ly = -ly;
+        dyaw = -dyaw;
+    }
+    let bin = std::f64::consts::TAU / model.heading_bins as f64;
+    let tol = model.position * std::f64::consts::FRAC_1_SQRT_2 + 1e-6;
+    model
+        .placements
+        .iter()
+        .any(|pl| (pl.x - lx).hypot(pl.y - ly) <= tol && (pl.yaw_bins as f64 * bin - dyaw).abs() < 1e-6)
+}
+
+/// Check every step of a plan; `navigate_steps(statement)` says which statements' steps must
+/// be model transitions. Returns the final stance.
+pub fn check_plan(
+    map: &GridMap,
+    p: &FootstepParams,
+    model: &TransitionModel,
+    plan: &MotionPlan,
+    is_navigate: &dyn Fn(usize) -> bool,
+) -> Result<[Foothold; 2], String> {
+    let mut stance = plan.start;
+    for h in &stance {
+        check_foothold(map, p, h).map_err(|e| format!("start: {e}"))?;
+    }
+    for (n, a) in plan.actions.iter().enumerate() {
+        let Action::Step { to, obstacle_height } = a.action else { continue };
+        let i = if to.foot == Foot::Left { 0 } else { 1 };
+        let (from, support) = (stance[i], stance[1 - i]);
+        let ctx = |e: String| format!("step {n} ({:?} to {:.3},{:.3}): {e}", to.foot, to.x, to.y);
+        check_foothold(map, p, &to).map_err(ctx)?;
+        let gap = sole_distance(p, &support, &to);
+        if gap < p.foot_gap - 1e-6 {
+            return Err(ctx(format!("soles {gap:.4} m apart")));
+        }
+        if (to.z - support.z).abs() > p.step_height + 1e-9 {
+            return Err(ctx(format!("rise {:.3} m", to.z - support.z)));
+        }
+        let high = corridor_high(map, p, &from, &to);
+        let top = (from.z.max(to.z) * 1000.0).round() as i32;
+        let tol = (p.flatness * 1000.0).round() as i32;
+        if high > top + tol && (high - top) as f64 / 1000.0 > p.step_over_height + 1e-9 {
+            return Err(ctx(format!("swing over {high} mm from {top} mm")));
+        }
+        if (obstacle_height * 1000.0).round() as i32 + 1 < high.min(30_000) {
+            return Err(ctx(format!("obstacle_height {obstacle_height} below the corridor's {high} mm")));
+        }
+        if is_navigate(a.statement) && !in_model(model, &support, &to) {
+            return Err(ctx("not a transition of the model".into()));
+        }
+        stance[i] = to;
+    }
+    Ok(stance)
+}

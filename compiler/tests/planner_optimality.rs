@@ -1,0 +1,138 @@
+//! A* with ε = 1 against an exhaustive uniform-cost search over the same footstep graph.
+
+use compiler::footstep::heuristic::DistanceToGoal;
+use compiler::footstep::navigate::{goal_footholds, navigate};
+use compiler::footstep::scenarios::map_decl;
+use compiler::footstep::search::{Goal, Graph};
+use compiler::footstep::validity::check_radius;
+use compiler::footstep::{FootstepParams, PlanOptions, TransitionModel};
+use compiler::plan::Foothold;
+use compiler::world::GridMap;
+use compiler::world::terrain::Terrain;
+use language::ir::{Feature, FeatureKind, Foot, PlannerChoice, Pose2};
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
+
+fn stance(p: Pose2) -> [Foothold; 2] {
+    let (s, c) = p.yaw.sin_cos();
+    [Foot::Left, Foot::Right].map(|foot| {
+        let side = if foot == Foot::Left { 0.05 } else { -0.05 };
+        Foothold { foot, x: p.x - s * side, y: p.y + c * side, z: 0.0, yaw: p.yaw }
+    })
+}
+
+/// Dijkstra (no heuristic) from both roots; the cheapest goal state's cost.
+fn exhaustive(
+    terrain: &Terrain,
+    params: &FootstepParams,
+    model: &TransitionModel,
+    options: &PlanOptions,
+    start: [Foothold; 2],
+    goal: Pose2,
+) -> Option<u64> {
+    let gf = goal_footholds(model, goal);
+    let h = DistanceToGoal::new(
+        terrain,
+        [goal.x, goal.y],
+        1e3,
+        [[gf[0].x, gf[0].y], [gf[1].x, gf[1].y]],
+        1e3,
+        params.step_over_height,
+    );
+    let region = Goal { pose: goal, tolerance: options.goal_tolerance, yaw_tolerance: options.goal_yaw_tolerance };
+    let mut g = Graph::new(terrain, params, model, options, &h, region);
+    let roots = [g.add_root(start[1], start[0]).unwrap(), g.add_root(start[0], start[1]).unwrap()];
+    let mut dist: Vec<u64> = Vec::new();
+    let mut heap = BinaryHeap::new();
+    for r in roots {
+        heap.push(Reverse((0u64, r)));
+    }
+    let mut succ = Vec::new();
+    while let Some(Reverse((d, id))) = heap.pop() {
+        if dist.len() <= id as usize {
+            dist.resize(g.nodes.len().max(id as usize + 1), u64::MAX);
+        }
+        if d >= dist[id as usize] && dist[id as usize] != u64::MAX {
+            continue;
+        }
+        dist[id as usize] = d;
+        if g.nodes[id as usize].goal {
+            return Some(d);
+        }
+        g.successors(id, &mut succ);
+        for &(s, c) in &succ {
+            heap.push(Reverse((d + c, s)));
+        }
+        assert!(g.nodes.len() < 3_000_000, "exhaustive search too large");
+    }
+    None
+}
+
+fn small_map(features: Vec<FeatureKind>) -> GridMap {
+    let f = features.into_iter().map(|kind| Feature { kind, span: Default::default() }).collect();
+    GridMap::from_decl(&map_decl("small", [1.6, 1.0], 0.01, f), &|p| std::fs::read(p)).unwrap()
+}
+
+#[test]
+fn astar_at_epsilon_one_matches_exhaustive_search() {
+    let params = FootstepParams::default();
+    let model = TransitionModel::stdlib("thbip2").unwrap();
+    let options = PlanOptions { initial_epsilon: 1.0, ..PlanOptions::default() };
+    let cases = [
+        (vec![], Pose2 { x: 0.3, y: 0.5, yaw: 0.0 }, Pose2 { x: 0.9, y: 0.5, yaw: 0.0 }),
+        (
+            vec![FeatureKind::Strip { center: [0.6, 0.5], size: [0.03, 0.6], yaw: 0.0, height: 0.02 }],
+            Pose2 { x: 0.3, y: 0.5, yaw: 0.0 },
+            Pose2 { x: 0.9, y: 0.5, yaw: 0.0 },
+        ),
+        (
+            vec![FeatureKind::Box { center: [0.65, 0.42], size: [0.1, 0.25], yaw: 0.0, height: 0.3 }],
+            Pose2 { x: 0.3, y: 0.5, yaw: 0.0 },
+            Pose2 { x: 1.0, y: 0.5, yaw: 0.0 },
+        ),
+        (
+            vec![FeatureKind::Platform { center: [0.8, 0.5], size: [0.3, 0.6], yaw: 0.0, height: 0.03 }],
+            Pose2 { x: 0.3, y: 0.5, yaw: 0.0 },
+            Pose2 { x: 1.2, y: 0.5, yaw: 0.0 },
+        ),
+    ];
+    for (i, (features, start, goal)) in cases.into_iter().enumerate() {
+        let map = small_map(features);
+        let terrain = Terrain::new(
+            &map,
+            check_radius(&params, map.resolution),
+            params.sole_outer + map.resolution,
+            params.flatness,
+        );
+        let want = exhaustive(&terrain, &params, &model, &options, stance(start), goal).expect("a plan exists");
+        let got = navigate(
+            &terrain,
+            &params,
+            &model,
+            &options,
+            stance(start),
+            goal,
+            PlannerChoice::AStar,
+            30.0,
+            0,
+            Default::default(),
+        );
+        assert!(got.failure.is_none(), "case {i}: {:?}", got.failure);
+        assert_eq!(got.report.epsilon, 1.0, "case {i}");
+        assert_eq!(got.report.cost as u64, want, "case {i}: A* cost vs exhaustive");
+        // The anytime run from ε = 3 ends at the same optimum and its first plan respects its bound.
+        let any = navigate(
+            &terrain,
+            &params,
+            &model,
+            &PlanOptions::default(),
+            stance(start),
+            goal,
+            PlannerChoice::AStar,
+            30.0,
+            0,
+            Default::default(),
+        );
+        assert_eq!(any.report.cost as u64, want, "case {i}: anytime result");
+    }
+}
