@@ -281,11 +281,12 @@ pub fn kick_strike_duration(strength: f64) -> f64 {
     1.875 * (KICK_WIND_BACK + KICK_REACH) / kick_speed(strength)
 }
 
-/// Sole pitch of toe-off and heel strike for a forward step of `advance` metres (0.16 m → 0.15 rad).
+/// Sole pitch of toe-off and heel strike for a forward step of `advance` metres (0.16 m and longer:
+/// 0.15 rad, which keeps the ankle inside its dorsiflexion limit on long steps).
 fn roll_pitch(advance: f64, mode: SoleMode) -> f64 {
     match mode {
         SoleMode::Level => 0.0,
-        SoleMode::HeelToe if advance > 0.05 => (0.15 * advance / 0.16).min(0.2),
+        SoleMode::HeelToe if advance > 0.05 => (0.15 * advance / 0.16).min(0.15),
         SoleMode::HeelToe => 0.0,
     }
 }
@@ -419,9 +420,10 @@ pub fn build(plan: &MotionPlan, gaits: &[&Gait], sole: &SoleGeometry, dt: f64) -
                 let shift = if pitch > 0.0 { 0.01 } else { 0.0 };
                 zmp_knots.push((t_lift, zmp_on(&stance, sole, -shift)));
                 zmp_knots.push((t_land, zmp_on(&stance, sole, shift)));
-                // Ground height: the stance surface; drop early when stepping down.
+                // Ground height: the stance surface, then half-way to the new foothold at touchdown
+                // (stepping up or down, each leg takes half of the rise), the rest in the next DS.
                 ground_knots.push((t_lift, stance.z));
-                ground_knots.push((t_land, stance.z.min(to.z)));
+                ground_knots.push((t_land, (stance.z + to.z) / 2.0));
                 phases.push(Phase {
                     kind: PhaseKind::DoubleSupport,
                     t0: t_ds,

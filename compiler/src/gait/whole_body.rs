@@ -131,7 +131,7 @@ pub fn generate(model: &Model, tl: &Timeline, options: &WholeBodyOptions) -> Res
         .map(|s| {
             let d = (s.to.x - s.stance.x).hypot(s.to.y - s.stance.y);
             let allowed = ((0.96 * reach).powi(2) - (0.62 * d).powi(2)).max(0.0).sqrt();
-            (hip_height - allowed + (s.stance.z - s.to.z).max(0.0)).max(0.0)
+            (hip_height - allowed + (s.stance.z - s.to.z).abs() / 2.0).max(0.0)
         })
         .fold(0.0, f64::max);
     let mut crouch: Vec<Pva> = Vec::with_capacity(n);
