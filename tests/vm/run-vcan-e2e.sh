@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # The real SocketCAN path end to end: boots a small emulated VM whose kernel has CAN (this machine's
 # kernel has none), creates vcan0 in it and runs `thbipc run BUNDLE --can vcan0` against the
-# simulated-controller process `thbip-simctl serve` on vcan0 (the commands of
-# /work/notes/vm-contract.md, see scenario-thbipc.sh).
+# simulated-controller process `thbip-simctl serve` on vcan0 (the commands agreed with the runtime,
+# see scenario-thbipc.sh).
 #
 # What it needs and where it gets it (cached in .cache/vm/, gitignored):
 #   qemu-system-x86_64      installed from apt (qemu-system-x86); never downloaded here
@@ -33,7 +33,8 @@
 #   THBIPC_VM_FAULT_INJECT  --inject value of the fault case (default lost-feedback:l_knee@1.0)
 #   THBIPC_VM_FAULT_EXPECT  text the fault case's controlled-stop line must hold (default for
 #                         lost-feedback:J: "feedback lost: no feedback from MC<can_node of J> ")
-#   THBIPC_VM_WARMUP      1 (default): a 3 s unasserted CAN exchange first, to warm TCG's code cache
+#   THBIPC_VM_WARMUP      1: a 3 s unasserted CAN exchange first, to warm TCG's code cache (default
+#                         with the realtime clock only)
 #   THBIPC_VM_TIMEOUT     seconds the guest scenario may take (default 120); qemu is killed 60 s later
 #   THBIPC_VM_KERNEL_PKG  kernel package to use instead of what linux-image-amd64 depends on
 #   THBIPC_VM_QEMU        the qemu binary (default qemu-system-x86_64)
@@ -65,11 +66,13 @@ case $clock in
         clock_args="-icount shift=3,sleep=off"
         default_run_args=""
         default_sim_args=""
+        default_warmup=0 # translation time is not guest time here
         ;;
     realtime)
         clock_args=""
         default_run_args="--speed 0.25"
         default_sim_args="--sync-timeout-ms 200"
+        default_warmup=1
         ;;
     *) echo "run-vcan-e2e: THBIPC_VM_CLOCK must be icount or realtime" >&2; exit $EXIT_USAGE ;;
 esac
@@ -351,7 +354,7 @@ fault_expectation() {
     printf 'VM_CASES=%q\n' "${THBIPC_VM_CASES:-nominal fault sigint}"
     printf 'VM_FAULT_INJECT=%q\n' "$fault_inject"
     printf 'VM_FAULT_EXPECT=%q\n' "${THBIPC_VM_FAULT_EXPECT:-$(fault_expectation "$fault_inject")}"
-    printf 'VM_WARMUP=%q\n' "${THBIPC_VM_WARMUP:-1}"
+    printf 'VM_WARMUP=%q\n' "${THBIPC_VM_WARMUP:-$default_warmup}"
     printf 'VM_SIGINT_AFTER=%q\n' "${THBIPC_VM_SIGINT_AFTER:-}"
 } >"$root/vm/env"
 initrd=$work/initramfs.cpio

@@ -1,6 +1,6 @@
 # Guest scenario (busybox sh, run by tests/vm/init inside the VM as /vm/scenario.sh).
 #
-# The real SocketCAN path end to end, as written in /work/notes/vm-contract.md:
+# The real SocketCAN path end to end, with the commands agreed with the runtime:
 #   nominal: thbip-simctl serve on vcan0 in the background, `thbipc run BUNDLE --can vcan0 --log`,
 #            expect exit 0, a `run summary:` and a candump -L log with frames; simctl exits 0.
 #   fault:   simctl injects lost feedback of a joint; expect exit 3 (controlled stop) and FAULT shown.
@@ -9,7 +9,8 @@
 # failed cases. Everything a case produced lands in /out/<case>/, which the host gets back.
 #
 # Settings from /vm/env (written by the host): VM_IFACE, VM_RUN_ARGS, VM_SIM_ARGS, VM_FAULT_INJECT,
-# VM_FAULT_EXPECT, VM_SIGINT_AFTER, VM_CASES, VM_WARMUP. /vm/bundle.thb is used when the host supplied one, else simctl's fixture bundle.
+# VM_FAULT_EXPECT, VM_SIGINT_AFTER, VM_CASES, VM_WARMUP. /vm/bundle.thb is used when the host
+# supplied one, else simctl's fixture bundle.
 
 failed=0
 iface=${VM_IFACE:-vcan0}
@@ -153,8 +154,8 @@ fi
 echo "=== bundle: $bundle ($(wc -c <"$bundle") bytes)"
 
 # Warm-up (not asserted): under TCG the first execution of any code is translated first, so a cold
-# `thbipc run` and a cold `thbip-simctl` answer their first cycles tens of ms late, which tripped the
-# deadline and feedback watchdogs before anything moved. Translations are keyed by guest-physical
+# `thbipc run` and a cold `thbip-simctl` answer their first cycles tens of ms late, which (with the
+# realtime guest clock) tripped the deadline and feedback watchdogs before anything moved. Translations are keyed by guest-physical
 # page and the binaries stay in the page cache, so one short exchange over vcan0 (precheck, enable,
 # ramp, play, Ctrl-C stop) makes every code path of both warm for the cases below.
 if [ "${VM_WARMUP:-1}" = 1 ]; then
