@@ -21,13 +21,13 @@
 #   THBIPC_VM_BIN_DIR     directory with prebuilt static thbipc and thbip-simctl (skips the cargo build)
 #   THBIPC_VM_EXTRA_BINS  more static executables for the guest's /vm/bin (space-separated paths)
 #   THBIPC_VM_BUNDLE      bundle copied in as /vm/bundle.thb (default: simctl's fixture bundle)
-#   THBIPC_VM_WALK        a mission (e.g. examples/straight_walk.walk) compiled on the host with the
-#                         static thbipc (`thbipc build M -o …`) and played instead of the fixture
+#   THBIPC_VM_WALK        mission for the `walk` case (default examples/straight_walk.walk; empty: no
+#                         walk case): compiled on the host by the static thbipc, played like nominal
 #   THBIPC_VM_CLOCK       icount (default: deterministic guest time) or realtime (see below)
 #   THBIPC_VM_RUN_ARGS    extra arguments for `thbipc run` (default: none; realtime: "--speed 0.25")
 #   THBIPC_VM_SIM_ARGS    extra arguments for `thbip-simctl serve` (default: none; realtime:
 #                         "--sync-timeout-ms 200")
-#   THBIPC_VM_CASES       guest cases to run (default "nominal fault sigint")
+#   THBIPC_VM_CASES       guest cases to run (default "nominal fault sigint" + "walk" with a mission)
 #   THBIPC_VM_SIGINT_AFTER  seconds after its start the sigint case sends SIGINT to thbipc (default:
 #                         half the nominal case's duration)
 #   THBIPC_VM_FAULT_INJECT  --inject value of the fault case (default lost-feedback:l_knee@1.0)
@@ -313,14 +313,18 @@ else
     [ -f "$scenario" ] || { echo "run-vcan-e2e: no scenario $scenario" >&2; exit $EXIT_USAGE; }
     cp "$scenario" "$root/vm/scenario.sh"
 fi
-if [ -n "${THBIPC_VM_WALK:-}" ]; then
-    [ $probe_only = 0 ] || { echo "run-vcan-e2e: THBIPC_VM_WALK needs the thbipc build (not --probe-only)" >&2; exit $EXIT_USAGE; }
-    log "thbipc build $THBIPC_VM_WALK -o $work/walk.thb"
-    (cd "$repo" && "$bin_dir/thbipc" build "$THBIPC_VM_WALK" -o "$work/walk.thb") || {
-        echo "run-vcan-e2e: FAILED: thbipc build $THBIPC_VM_WALK was refused (see above)" >&2
+# A mission through the whole pipeline: compiled here by the static thbipc, played in the `walk` case.
+walk=${THBIPC_VM_WALK-examples/straight_walk.walk}
+[ $probe_only = 0 ] || walk=""
+default_cases="nominal fault sigint"
+if [ -n "$walk" ]; then
+    log "thbipc build $walk -o $work/walk.thb"
+    (cd "$repo" && "$bin_dir/thbipc" build "$walk" -o "$work/walk.thb") || {
+        echo "run-vcan-e2e: FAILED: thbipc build $walk was refused (see above; THBIPC_VM_WALK= skips the walk case)" >&2
         exit $EXIT_FAIL
     }
-    THBIPC_VM_BUNDLE=$work/walk.thb
+    cp "$work/walk.thb" "$root/vm/walk.thb"
+    default_cases="$default_cases walk"
 fi
 if [ -n "${THBIPC_VM_BUNDLE:-}" ]; then
     [ -f "$THBIPC_VM_BUNDLE" ] || { echo "run-vcan-e2e: THBIPC_VM_BUNDLE=$THBIPC_VM_BUNDLE: no such file" >&2; exit $EXIT_USAGE; }
@@ -351,7 +355,7 @@ fault_expectation() {
     printf 'VM_SCENARIO_TIMEOUT=%q\n' "$scenario_timeout"
     printf 'VM_RUN_ARGS=%q\n' "${THBIPC_VM_RUN_ARGS-$default_run_args}"
     printf 'VM_SIM_ARGS=%q\n' "${THBIPC_VM_SIM_ARGS-$default_sim_args}"
-    printf 'VM_CASES=%q\n' "${THBIPC_VM_CASES:-nominal fault sigint}"
+    printf 'VM_CASES=%q\n' "${THBIPC_VM_CASES:-$default_cases}"
     printf 'VM_FAULT_INJECT=%q\n' "$fault_inject"
     printf 'VM_FAULT_EXPECT=%q\n' "${THBIPC_VM_FAULT_EXPECT:-$(fault_expectation "$fault_inject")}"
     printf 'VM_WARMUP=%q\n' "${THBIPC_VM_WARMUP:-$default_warmup}"

@@ -5,6 +5,7 @@
 #            expect exit 0, a `run summary:` and a candump -L log with frames; simctl exits 0.
 #   fault:   simctl injects lost feedback of a joint; expect exit 3 (controlled stop) and FAULT shown.
 #   sigint:  a real SIGINT to `thbipc run` mid-walk; expect exit 4, a controlled stop and holding.
+#   walk:    like nominal, on /vm/walk.thb (a mission the host compiled with `thbipc build`).
 # Every case prints `CASE <name>: PASS` or `CASE <name>: FAIL <why>`; the exit status is the number of
 # failed cases. Everything a case produced lands in /out/<case>/, which the host gets back.
 #
@@ -178,6 +179,17 @@ fi
 for c in ${VM_CASES:-nominal fault sigint}; do
     case $c in
         nominal) run_case nominal 0 "" ;;
+        walk)
+            if [ -f /vm/walk.thb ]; then
+                fixture=$bundle
+                bundle=/vm/walk.thb
+                echo "=== walk bundle: $bundle ($(wc -c <"$bundle") bytes)"
+                run_case walk 0 ""
+                bundle=$fixture
+            else
+                fail walk "no /vm/walk.thb (the host builds it from THBIPC_VM_WALK)"
+            fi
+            ;;
         fault) run_case fault 3 "--inject ${VM_FAULT_INJECT:-lost-feedback:l_knee@1.0}" ;;
         # Mid-walk: half the nominal run's length (whatever the clock mode and speed), else 2 s.
         sigint) run_case sigint 4 "" "${VM_SIGINT_AFTER:-$(awk -v d="${nominal_s:-4}" 'BEGIN { printf "%.2f", d / 2 }')}" ;;
