@@ -74,3 +74,11 @@ fn joint_set_and_period_must_match_the_robot() {
     let e = load::from_bundle(b, &robot, &layout).unwrap_err();
     assert_eq!(e.code, E_BUNDLE_CONTENT);
 }
+
+#[test]
+fn opening_a_missing_can_interface_fails_cleanly() {
+    // No machine has this interface; on this kernel there is no CAN at all. Either way: an error
+    // that names the interface (the CLI exits 2), never a panic.
+    let e = runtime::transport::socketcan::SocketCanTransport::open("thbipcnone0").err().expect("cannot open");
+    assert!(e.contains("cannot open CAN interface thbipcnone0"), "{e}");
+}
