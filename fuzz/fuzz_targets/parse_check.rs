@@ -20,7 +20,9 @@ fuzz_target!(|data: &[u8]| {
     let Ok(text) = std::str::from_utf8(data) else { return };
     let mut db = SourceDb::new();
     let root = db.add("fuzz.walk", text);
-    let checked = language::check_source(&mut db, root, &NoFiles);
+    // A low expansion limit keeps each run fast; the limit itself is what is being exercised.
+    let options = language::Options { max_statements: 2_000 };
+    let checked = language::check_source_with(&mut db, root, &NoFiles, options);
     for d in &checked.diagnostics {
         let _ = render::human(&db, d, Style::PLAIN);
         let _ = render::json(&db, d);

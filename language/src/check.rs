@@ -53,10 +53,35 @@ pub const MAX_STATEMENTS: usize = 1_000_000;
 
 const STDLIB_PREFIX: &str = "<stdlib>/";
 
+/// Limits of one check.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Options {
+    /// Most statements a mission may expand to (`E0209` beyond).
+    pub max_statements: usize,
+}
+
+impl Default for Options {
+    fn default() -> Options {
+        Options { max_statements: MAX_STATEMENTS }
+    }
+}
+
 /// Check the file `root` of `db` (already added), loading what it `use`s into `db`.
 pub fn check_source(db: &mut SourceDb, root: FileId, fs: &dyn FileSystem) -> Checked {
-    let mut c =
-        Checker { db, fs, diags: Vec::new(), files: Vec::new(), loaded: BTreeMap::new(), gait_use_failed: false };
+    check_source_with(db, root, fs, Options::default())
+}
+
+/// [`check_source`] with explicit [`Options`] (the fuzzer uses a lower expansion limit).
+pub fn check_source_with(db: &mut SourceDb, root: FileId, fs: &dyn FileSystem, options: Options) -> Checked {
+    let mut c = Checker {
+        options,
+        db,
+        fs,
+        diags: Vec::new(),
+        files: Vec::new(),
+        loaded: BTreeMap::new(),
+        gait_use_failed: false,
+    };
     let program = c.run(root);
     let mut diagnostics = std::mem::take(&mut c.diags);
     let mut seen = HashSet::new();
@@ -184,6 +209,12 @@ struct Binding {
 
 type Env = BTreeMap<String, Binding>;
 
+/// One routine parameter: name, kind, type name as written, declaration, default value.
+type Signature = (String, Kind, String, Span, Option<Val>);
+
+/// A range check on a gait parameter: name, predicate, message.
+type GaitCheck = (&'static str, fn(f64) -> bool, &'static str);
+
 // ---- gait state -----------------------------------------------------------------------------------
 
 /// A gait preset with its parameter values merged along `extends`.
@@ -210,6 +241,7 @@ struct LoadedFile {
 }
 
 struct Checker<'a> {
+    options: Options,
     db: &'a mut SourceDb,
     fs: &'a dyn FileSystem,
     diags: Vec<Diagnostic>,
@@ -232,7 +264,7 @@ struct Lowering<'f> {
     defs: Defs<'f>,
     presets: BTreeMap<String, Option<Preset>>,
     maps: BTreeMap<String, Option<ir::MapDecl>>,
-    routine_kinds: BTreeMap<String, Vec<(String, Kind, String, Span, Option<Val>)>>,
+    routine_kinds: BTreeMap<String, Vec<Signature>>,
 }
 
 impl<'a> Checker<'a> {
@@ -567,12 +599,14 @@ impl<'a> Checker<'a> {
                 "defined again here",
             )
             .with_related(prev, "first defined here")
-            .with_help(format!("rename one of the two, or remove one")),
+            .with_help("rename one of the two, or remove one"),
         );
     }
 
     // ---- values -------------------------------------------------------------------------------------
 
+    // The error path carries a whole diagnostic; it is not hot, so it is not boxed.
+    #[allow(clippy::result_large_err)]
     fn eval(&self, v: &Value, want: Kind, env: &Env) -> Result<Val, Diagnostic> {
         match v {
             Value::Name(id) => {
@@ -651,6 +685,7 @@ impl<'a> Checker<'a> {
         }
     }
 
+    #[allow(clippy::result_large_err)]
     fn eval_quantity(
         &self,
         number: f64,
@@ -868,7 +903,7 @@ impl<'a> Checker<'a> {
         let num = |k: &str| values.get(k).and_then(|(v, _)| v.num()).unwrap_or(f64::NAN);
         let span_of = |k: &str| values.get(k).map_or(preset.span, |(_, s)| *s);
         let mut ok = true;
-        let checks: [(&str, fn(f64) -> bool, &str); 7] = [
+        let checks: [GaitCheck; 7] = [
             ("step_length", |x| x > 0.0 && x <= 1.0, "the step length must be more than 0 m and at most 1 m"),
             ("step_width", |x| x > 0.0 && x <= 1.0, "the step width must be more than 0 m and at most 1 m"),
             ("cycle", |x| x > 0.0 && x <= 60.0, "the cycle must be more than 0 s and at most 60 s"),
@@ -1062,10 +1097,7 @@ impl<'a> Checker<'a> {
                 };
                 let file_name = self.db.file(def.name.span.file).name.clone();
                 let yaml_path = sibling(&file_name, yaml_rel);
-                let info = match self.read_map_yaml(&yaml_path, *yspan) {
-                    Some(i) => i,
-                    None => return None,
-                };
+                let info = self.read_map_yaml(&yaml_path, *yspan)?;
                 if origin == [0.0, 0.0] && def.origin.is_none() {
                     origin = info.origin;
                 }
@@ -1622,10 +1654,10 @@ impl<'a> Checker<'a> {
                     |x| x > 0.0 && x <= 1000.0,
                     "a walk distance must be more than 0 m and at most 1000 m",
                 ) {
-                    if d.num().is_some_and(|x| x < 0.0) {
-                        if let Some(last) = self.diags.last_mut() {
-                            last.help = Some("to walk backwards write `walk 1 m backward`".to_string());
-                        }
+                    if d.num().is_some_and(|x| x < 0.0)
+                        && let Some(last) = self.diags.last_mut()
+                    {
+                        last.help = Some("to walk backwards write `walk 1 m backward`".to_string());
                     }
                     return;
                 }
@@ -1771,11 +1803,8 @@ impl<'a> Checker<'a> {
                     }
                 }
                 let Some(map) = self.needs_map(ctx, s, "navigate") else { return };
-                let Val::Pose(goal_pose) = g else {
-                    // Symbolic goal in a routine body checked on its own.
-                    ir::Motion::Navigate { goal: Pose2::default(), planner, deadline };
-                    return;
-                };
+                // A symbolic goal (a routine body checked on its own) has nothing more to check.
+                let Val::Pose(goal_pose) = g else { return };
                 if let Some(map) = map
                     && !self.inside_map(&map, goal_pose, goal.span(), "the goal")
                 {
@@ -1872,12 +1901,12 @@ impl<'a> Checker<'a> {
             }
         };
         if let (Some(out), Some(gait)) = (ctx.out.as_deref_mut(), gait) {
-            if out.len() >= MAX_STATEMENTS {
+            if out.len() >= self.options.max_statements {
                 let outer = ctx.trace.first().copied().unwrap_or(s.span);
                 self.diags.push(
                     Diagnostic::error(
                         "E0209",
-                        format!("the mission expands to more than {MAX_STATEMENTS} statements"),
+                        format!("the mission expands to more than {} statements", self.options.max_statements),
                         outer,
                         "expanded from here",
                     )
@@ -1913,7 +1942,7 @@ impl<'a> Checker<'a> {
             self.diags.push(d);
             return;
         };
-        if ctx.calls.iter().any(|c| *c == name.name) {
+        if ctx.calls.contains(&name.name) {
             self.diags.push(
                 Diagnostic::error(
                     "E0111",

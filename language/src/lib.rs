@@ -17,6 +17,6 @@ pub mod stdlib;
 pub mod suggest;
 pub mod units;
 
-pub use check::{Checked, FileSystem, RealFs, check_file, check_source};
+pub use check::{Checked, FileSystem, Options, RealFs, check_file, check_source, check_source_with};
 pub use diagnostic::{Diagnostic, Label, Severity};
 pub use source::{FileId, SourceDb, SourceFile, Span};

@@ -318,6 +318,11 @@ impl<'t> Driver<'t> {
     /// Handle one successfully parsed line (`base` is its offset in the file).
     fn line(&mut self, base: usize, line: Pair<'_, Rule>) {
         let Some(inner) = line.into_inner().find(|p| p.as_rule() != Rule::EOI) else { return };
+        self.construct(base, inner);
+    }
+
+    /// Handle one construct (a line's content) whose spans are relative to `base`.
+    fn construct(&mut self, base: usize, inner: Pair<'_, Rule>) {
         let b = Builder { id: self.id, base, text: &self.text[base..] };
         match inner.as_rule() {
             Rule::close => self.close(b.span(inner.as_span())),
