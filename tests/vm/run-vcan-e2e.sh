@@ -35,7 +35,8 @@
 #                         lost-feedback:J: "feedback lost: no feedback from MC<can_node of J> ")
 #   THBIPC_VM_WARMUP      1: a 3 s unasserted CAN exchange first, to warm TCG's code cache (default
 #                         with the realtime clock only)
-#   THBIPC_VM_TIMEOUT     seconds the guest scenario may take (default 120); qemu is killed 60 s later
+#   THBIPC_VM_TIMEOUT     seconds (guest time) the scenario may take (default 120); qemu is killed
+#                         after 2 * that + 60 s of wall time
 #   THBIPC_VM_KERNEL_PKG  kernel package to use instead of what linux-image-amd64 depends on
 #   THBIPC_VM_QEMU        the qemu binary (default qemu-system-x86_64)
 #   THBIPC_VM_SMP, THBIPC_VM_MEM  vCPUs (default 1) and MiB (default 512)
@@ -53,7 +54,9 @@ repo=$(cd "$here/../.." && pwd)
 cache=${THBIPC_VM_CACHE:-$repo/.cache/vm}
 work=${THBIPC_VM_WORK:-$repo/target/vm}
 scenario_timeout=${THBIPC_VM_TIMEOUT:-120}
-timeout_s=$((scenario_timeout + 60)) # + boot (slow when the host is loaded) and shipping /out back
+# qemu's wall-clock limit: the guest's time runs up to ~2x slower than the wall under icount on a loaded
+# host, plus boot and shipping /out back.
+timeout_s=$((2 * scenario_timeout + 60))
 smp=${THBIPC_VM_SMP:-1}
 # Guest clock. icount (default): guest time follows the executed instruction count (8 ns each, a
 # 125 MIPS guest) and idle time is skipped, so the playback's deadlines and watchdogs see the same
