@@ -152,8 +152,14 @@ fn foot_char(f: Foot) -> char {
     }
 }
 
-/// SHA-256 of every stdlib file (path, NUL, contents, NUL), sorted by path.
+/// SHA-256 of every stdlib file (path, NUL, contents, NUL), sorted by path. The stdlib is embedded
+/// in the binary, so it is hashed once per process.
 pub fn stdlib_sha256() -> String {
+    static HASH: std::sync::OnceLock<String> = std::sync::OnceLock::new();
+    HASH.get_or_init(hash_stdlib).clone()
+}
+
+fn hash_stdlib() -> String {
     let files = language::stdlib::files();
     let mut parts: Vec<&[u8]> = Vec::with_capacity(files.len() * 4);
     for (p, c) in &files {

@@ -131,7 +131,9 @@ struct FootMove {
     t_land: f64,
     from: Foothold,
     to: Foothold,
-    pitch: [Quintic; 3],
+    /// Toe roll, swing (toe-down → level → toe-up, level at mid-swing so a high lift does not
+    /// also ask the ankle to dorsiflex), heel roll.
+    pitch: [Curve; 3],
     /// Ankle x, y, z over `[t_lift, t_land]`.
     path: [Curve; 3],
     yaw: Quintic,
@@ -470,9 +472,13 @@ pub fn build(plan: &MotionPlan, gaits: &[&Gait], sole: &SoleGeometry, dt: f64) -
                     from,
                     to: Foothold { yaw: to_yaw, ..*to },
                     pitch: [
-                        Quintic::rest_to_rest(ta.min(t_lift - dt), 0.0, t_lift, toe_pitch),
-                        Quintic::rest_to_rest(t_lift, toe_pitch, t_land, -heel_pitch),
-                        Quintic::rest_to_rest(t_land, -heel_pitch, tb.max(t_land + dt), 0.0),
+                        Curve::rest_through(&[(ta.min(t_lift - dt), 0.0), (t_lift, toe_pitch)]),
+                        Curve::through(
+                            &[(t_lift, toe_pitch), ((t_lift + t_land) / 2.0, 0.0), (t_land, -heel_pitch)],
+                            (0.0, 0.0),
+                            (0.0, 0.0),
+                        ),
+                        Curve::rest_through(&[(t_land, -heel_pitch), (tb.max(t_land + dt), 0.0)]),
                     ],
                     path,
                     yaw: Quintic::rest_to_rest(t_lift, from.yaw, t_land, to_yaw),
@@ -551,9 +557,9 @@ pub fn build(plan: &MotionPlan, gaits: &[&Gait], sole: &SoleGeometry, dt: f64) -
                     from: home,
                     to: home,
                     pitch: [
-                        Quintic::rest_to_rest(bounds[1] - dt, 0.0, bounds[1], 0.0),
-                        Quintic::rest_to_rest(bounds[1], 0.0, bounds[6], 0.0),
-                        Quintic::rest_to_rest(bounds[6], 0.0, bounds[6] + dt, 0.0),
+                        Curve::rest_through(&[(bounds[1] - dt, 0.0), (bounds[1], 0.0)]),
+                        Curve::rest_through(&[(bounds[1], 0.0), (bounds[6], 0.0)]),
+                        Curve::rest_through(&[(bounds[6], 0.0), (bounds[6] + dt, 0.0)]),
                     ],
                     path: [Curve::rest_through(&kx), Curve::rest_through(&ky), Curve::rest_through(&kz)],
                     yaw: Quintic::rest_to_rest(bounds[1], home.yaw, bounds[6], home.yaw),

@@ -173,10 +173,9 @@ pub fn generate(model: &Model, tl: &Timeline, options: &WholeBodyOptions) -> Res
     let mut dx = AxisTrajectory::default();
     let mut dy = AxisTrajectory::default();
     let mut best = f64::INFINITY;
-    let mut best_x = vec![0.0; n];
-    let mut best_y = vec![0.0; n];
-    let mut reverting = false;
-    for pass in 0..=MAX_CORRECTIONS + 1 {
+    // The best motion so far (restored if a pass makes things worse, instead of regenerating it).
+    let mut snapshot: Option<Motion> = None;
+    for pass in 0..=MAX_CORRECTIONS {
         m.base.clear();
         m.q.clear();
         for k in 0..n {
@@ -215,21 +214,25 @@ pub fn generate(model: &Model, tl: &Timeline, options: &WholeBodyOptions) -> Res
             worst = worst.max(ex[k].hypot(ey[k]));
         }
         m.tracking_history.push(worst);
-        if reverting {
-            break;
-        }
         if worst > best {
-            // The last correction made things worse: go back to the previous one and stop.
-            corr_x.copy_from_slice(&best_x);
-            corr_y.copy_from_slice(&best_y);
-            reverting = true;
-            continue;
-        }
-        best = worst;
-        best_x.copy_from_slice(&corr_x);
-        best_y.copy_from_slice(&corr_y);
-        if worst <= TRACKING_TOLERANCE || pass == MAX_CORRECTIONS {
+            // The last correction made things worse: keep the previous motion and stop.
+            if let Some(prev) = snapshot.take() {
+                let history = std::mem::take(&mut m.tracking_history);
+                m = prev;
+                m.tracking_history = history;
+            }
             break;
+        }
+        // Stop when within tolerance, or when a pass no longer gains a fifth (a plateau set by the
+        // clamped ends and the sampling, which further passes only shuffle).
+        let plateau = worst > 0.8 * best;
+        best = worst;
+        if worst <= TRACKING_TOLERANCE || pass == MAX_CORRECTIONS || plateau {
+            break;
+        }
+        match snapshot.as_mut() {
+            Some(s) => s.clone_from(&m),
+            None => snapshot = Some(m.clone()),
         }
         // Near the ends the robot stands still and the preview cannot act before t = 0: errors
         // there (clamped differences, the correction's own start) are not corrected; the error
