@@ -186,8 +186,12 @@ impl fmt::Display for Summary {
         if self.faults.is_empty() {
             writeln!(f, "  faults: none")?;
         }
-        for x in &self.faults {
-            writeln!(
+        // Faults of one kind in one cycle (e.g. every drive reporting the same lost SYNC) print once.
+        let mut i = 0;
+        while i < self.faults.len() {
+            let x = &self.faults[i];
+            let same = self.faults[i..].iter().take_while(|y| y.cycle == x.cycle && y.code == x.code).count();
+            write!(
                 f,
                 "  fault at t={:.3} s (cycle {}): {}: {} -> {}",
                 x.t,
@@ -196,6 +200,11 @@ impl fmt::Display for Summary {
                 x.detail,
                 x.action
             )?;
+            if same > 1 {
+                write!(f, " (+{} more {} in this cycle)", same - 1, x.code.name())?;
+            }
+            writeln!(f)?;
+            i += same;
         }
         Ok(())
     }
