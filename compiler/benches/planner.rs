@@ -42,7 +42,7 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static ALLOC: Counting = Counting;
 
-const RUNS: usize = 5;
+const RUNS: usize = 3;
 
 fn reset_peak() -> usize {
     let now = CURRENT.load(Ordering::Relaxed);

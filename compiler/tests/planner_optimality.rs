@@ -45,6 +45,7 @@ fn exhaustive(
     let mut dist: Vec<u64> = Vec::new();
     let mut heap = BinaryHeap::new();
     for r in roots {
+        g.nodes[r as usize].g = 0;
         heap.push(Reverse((0u64, r)));
     }
     let mut succ = Vec::new();
@@ -61,7 +62,13 @@ fn exhaustive(
         }
         g.successors(id, &mut succ);
         for &(s, c) in &succ {
-            heap.push(Reverse((d + c, s)));
+            // The graph reads a state's swing foot from its parent: record the cheapest one.
+            let n = &mut g.nodes[s as usize];
+            if d + c < n.g {
+                n.g = d + c;
+                n.parent = id;
+                heap.push(Reverse((d + c, s)));
+            }
         }
         assert!(g.nodes.len() < 3_000_000, "exhaustive search too large");
     }

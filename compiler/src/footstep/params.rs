@@ -156,8 +156,9 @@ impl FootstepParams {
 pub enum Budget {
     /// Deterministic: a deadline of `d` seconds allows `d * rate` node expansions, so the same
     /// input gives the same plan on any machine. `rate` is rated from the planner benchmark on
-    /// the project's 2-core machine (see `docs/errors/E0407.md`). The wall clock is also watched,
-    /// as a safety stop at `wall_factor * d`.
+    /// the project's 2-core machine (see `docs/errors/E0407.md`). With a finite `wall_factor` the
+    /// wall clock is also watched, as a safety stop at `wall_factor * d` (which gives up
+    /// determinism on a slow machine); the default is infinite.
     Expansions { rate: f64, wall_factor: f64 },
     /// The wall clock: stop at the deadline (results may vary with machine load).
     WallClock,
@@ -204,7 +205,7 @@ impl Default for PlanOptions {
     fn default() -> PlanOptions {
         PlanOptions {
             default_deadline: 1.0,
-            budget: Budget::Expansions { rate: 100_000.0, wall_factor: 20.0 },
+            budget: Budget::Expansions { rate: 50_000.0, wall_factor: f64::INFINITY },
             max_expansions: 2_000_000,
             initial_epsilon: 3.0,
             epsilon_step: 0.5,

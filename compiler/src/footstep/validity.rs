@@ -201,7 +201,8 @@ pub fn foothold_height_exact(terrain: &Terrain, params: &FootstepParams, sole: &
     let tol = terrain.tol_mm as i32;
     let res = map.resolution;
     let (s, c) = sole.yaw.sin_cos();
-    let grow = 0.5 * res * (c.abs() + s.abs());
+    // A hair more than the cell's projected half-extent, so boundary cells are never lost to rounding.
+    let grow = 0.5 * res * (c.abs() + s.abs()) + 1e-9;
     let r = sole.rect;
     let m = params.clearance;
     let (mut lo, mut hi) = (i32::MAX, i32::MIN);
@@ -300,7 +301,7 @@ pub fn swing_clearance(
     // Exact: cells whose centres lie in the corridor grown by the cell half-extent.
     let half = params.sole_inner.max(params.sole_outer);
     let (ux, uy) = if len > 1e-12 { (dx / len, dy / len) } else { (1.0, 0.0) };
-    let grow = 0.5 * res * (ux.abs() + uy.abs());
+    let grow = 0.5 * res * (ux.abs() + uy.abs()) + 1e-9;
     let (a, w) = (grow, half + grow);
     let quad = [
         [from.0 - ux * a + uy * w, from.1 - uy * a - ux * w],
