@@ -7,7 +7,7 @@
 # What it needs and where it gets it (cached in .cache/vm/, gitignored):
 #   qemu-system-x86_64      installed from apt (qemu-system-x86); never downloaded here
 #   Debian kernel 6.1 amd64 `apt-get download` of the package linux-image-amd64 depends on (generic
-#                           flavour; it ships can.ko can-raw.ko can-dev.ko vcan.ko), else a pinned URL
+#                           flavour; it ships can.ko can-raw.ko can-dev.ko vcan.ko), else a pinned package
 #   busybox-static          the same way; the VM's userland and the host's cpio
 #   can-probe               tests/vm/can-probe.c, cc -static
 #   thbipc, thbip-simctl    this workspace, static (crt-static), in target/vm/
@@ -82,12 +82,8 @@ esac
 mem=${THBIPC_VM_MEM:-512}
 target=x86_64-unknown-linux-gnu
 
-# Fallbacks for machines whose apt has no Debian bookworm sources; sha256 from the archive's index.
+# The kernel package to use when apt-cache cannot say what linux-image-amd64 depends on.
 readonly PINNED_KERNEL_PKG=linux-image-6.1.0-58-amd64
-readonly PINNED_KERNEL_URL=(removed)
-readonly PINNED_KERNEL_SHA256=e5eb7add01e7993adf13dd57842cd1fb0f7fe9d99aa893268bec6adce2de7e55
-readonly PINNED_BUSYBOX_URL=(removed)
-readonly PINNED_BUSYBOX_SHA256=3d3fdbe91d4660c873e14b092c213fe81c1da6362daa236eb25d0171eb108744
 
 probe_only=0
 scenario=
@@ -140,9 +136,9 @@ qemu=${THBIPC_VM_QEMU:-qemu-system-x86_64}
 command -v "$qemu" >/dev/null ||
     no_vm "$qemu not found (install it: apt-get update && apt-get install -y --no-install-recommends qemu-system-x86)"
 
-# fetch_deb PACKAGE PINNED_URL PINNED_SHA256 -> prints the path of the .deb in the cache
+# fetch_deb PACKAGE -> prints the path of the .deb in the cache (downloaded with apt-get, not installed)
 fetch_deb() {
-    local pkg=$1 url=$2 sha=$3 deb
+    local pkg=$1 deb
     deb=$(ls "$cache/debs/${pkg}"_*.deb 2>/dev/null | head -n 1 || true)
     if [ -n "$deb" ]; then
         echo "$deb"
@@ -151,21 +147,6 @@ fetch_deb() {
     if command -v apt-get >/dev/null && (cd "$cache/debs" && apt-get download -q "$pkg" >&2 2>"$cache/debs/apt.err"); then
         ls "$cache/debs/${pkg}"_*.deb | head -n 1
         return 0
-    fi
-    if [ -n "$url" ] && [ "$pkg" = "$(basename "$url" | sed 's/_.*//')" ]; then
-        log "apt-get download $pkg failed ($(tail -n 1 "$cache/debs/apt.err" 2>/dev/null)); trying $url" >&2
-        local tmp=$cache/debs/.partial.deb
-        if { command -v curl >/dev/null && curl -fsSL --retry 3 -o "$tmp" "$url"; } ||
-            { command -v wget >/dev/null && wget -q -O "$tmp" "$url"; }; then
-            if echo "$sha  $tmp" | sha256sum -c --quiet - >/dev/null 2>&1; then
-                deb=$cache/debs/$(basename "$url" | sed 's/%2b/+/g; s/%2B/+/g')
-                mv "$tmp" "$deb"
-                echo "$deb"
-                return 0
-            fi
-            echo "run-vcan-e2e: $url: sha256 mismatch" >&2
-        fi
-        rm -f "$tmp"
     fi
     return 1
 }
@@ -217,7 +198,7 @@ esac
 # Kernel image and the four CAN modules, decompressed (busybox insmod reads plain .ko only).
 kdir=$cache/kernel/$kernel_pkg
 if [ ! -f "$kdir/ok" ]; then
-    kernel_deb=$(fetch_deb "$kernel_pkg" "$PINNED_KERNEL_URL" "$PINNED_KERNEL_SHA256") ||
+    kernel_deb=$(fetch_deb "$kernel_pkg") ||
         no_vm "cannot download the kernel package $kernel_pkg ($(tail -n 1 "$cache/debs/apt.err" 2>/dev/null); 'apt-get update' first?)"
     rm -rf "$kdir" && mkdir -p "$kdir/x" "$kdir/modules"
     dpkg-deb --fsys-tarfile "$kernel_deb" | tar -x -C "$kdir/x" --wildcards \
@@ -244,7 +225,7 @@ fi
 # The uncompressed kernel boots through its PVH entry, skipping ~5 s of emulated decompression.
 kernel_image=$kdir/vmlinuz
 [ -s "$kdir/vmlinux" ] && [ "${THBIPC_VM_BZIMAGE:-0}" != 1 ] && kernel_image=$kdir/vmlinux
-busybox_deb=$(fetch_deb busybox-static "$PINNED_BUSYBOX_URL" "$PINNED_BUSYBOX_SHA256") ||
+busybox_deb=$(fetch_deb busybox-static) ||
     no_vm "cannot download busybox-static ($(tail -n 1 "$cache/debs/apt.err" 2>/dev/null); 'apt-get update' first?)"
 bbdir=$cache/busybox/$(basename "$busybox_deb" .deb)
 if [ ! -x "$bbdir/busybox" ]; then
