@@ -1,6 +1,6 @@
 //! Renders the protocol of a robot as a DBC file, so `candump -L` logs decode with cantools or
 //! SavvyCAN. `stdlib/robots/thbip2/thbip2.dbc` is this function's output for THBIP-II; a test
-//! keeps them identical (`THBIPC_BLESS=1 cargo test -p runtime --test dbc` rewrites the file).
+//! keeps them identical (`BLESS=1 cargo test -p runtime --test dbc` rewrites the file).
 
 use crate::protocol::{self, DSP_NODE, Layout};
 use crate::robot::RobotSetup;
