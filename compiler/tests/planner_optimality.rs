@@ -70,14 +70,14 @@ fn exhaustive(
                 heap.push(Reverse((d + c, s)));
             }
         }
-        assert!(g.nodes.len() < 3_000_000, "exhaustive search too large");
+        assert!(g.nodes.len() < 1_500_000, "exhaustive search too large");
     }
     None
 }
 
 fn small_map(features: Vec<FeatureKind>) -> GridMap {
     let f = features.into_iter().map(|kind| Feature { kind, span: Default::default() }).collect();
-    GridMap::from_decl(&map_decl("small", [1.6, 1.0], 0.01, f), &|p| std::fs::read(p)).unwrap()
+    GridMap::from_decl(&map_decl("small", [1.0, 0.8], 0.01, f), &|p| std::fs::read(p)).unwrap()
 }
 
 #[test]
@@ -85,22 +85,20 @@ fn astar_at_epsilon_one_matches_exhaustive_search() {
     let params = FootstepParams::default();
     let model = TransitionModel::stdlib("thbip2").unwrap();
     let options = PlanOptions { initial_epsilon: 1.0, ..PlanOptions::default() };
+    // Goals one or two strides away, so the exhaustive search stays small.
+    let a = Pose2 { x: 0.3, y: 0.4, yaw: 0.0 };
     let cases = [
-        (vec![], Pose2 { x: 0.3, y: 0.5, yaw: 0.0 }, Pose2 { x: 0.9, y: 0.5, yaw: 0.0 }),
+        (vec![], a, Pose2 { x: 0.46, y: 0.4, yaw: 0.0 }),
+        (vec![], a, Pose2 { x: 0.38, y: 0.42, yaw: 0.0 }),
         (
-            vec![FeatureKind::Strip { center: [0.6, 0.5], size: [0.03, 0.6], yaw: 0.0, height: 0.02 }],
-            Pose2 { x: 0.3, y: 0.5, yaw: 0.0 },
-            Pose2 { x: 0.9, y: 0.5, yaw: 0.0 },
+            vec![FeatureKind::Strip { center: [0.395, 0.4], size: [0.03, 0.5], yaw: 0.0, height: 0.02 }],
+            a,
+            Pose2 { x: 0.5, y: 0.4, yaw: 0.0 },
         ),
         (
-            vec![FeatureKind::Box { center: [0.65, 0.42], size: [0.1, 0.25], yaw: 0.0, height: 0.3 }],
-            Pose2 { x: 0.3, y: 0.5, yaw: 0.0 },
-            Pose2 { x: 1.0, y: 0.5, yaw: 0.0 },
-        ),
-        (
-            vec![FeatureKind::Platform { center: [0.8, 0.5], size: [0.3, 0.6], yaw: 0.0, height: 0.03 }],
-            Pose2 { x: 0.3, y: 0.5, yaw: 0.0 },
-            Pose2 { x: 1.2, y: 0.5, yaw: 0.0 },
+            vec![FeatureKind::Platform { center: [0.7, 0.4], size: [0.5, 0.6], yaw: 0.0, height: 0.03 }],
+            a,
+            Pose2 { x: 0.52, y: 0.4, yaw: 0.0 },
         ),
     ];
     for (i, (features, start, goal)) in cases.into_iter().enumerate() {

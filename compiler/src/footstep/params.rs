@@ -205,7 +205,7 @@ impl Default for PlanOptions {
     fn default() -> PlanOptions {
         PlanOptions {
             default_deadline: 1.0,
-            budget: Budget::Expansions { rate: 50_000.0, wall_factor: f64::INFINITY },
+            budget: Budget::Expansions { rate: 20_000.0, wall_factor: f64::INFINITY },
             max_expansions: 2_000_000,
             initial_epsilon: 3.0,
             epsilon_step: 0.5,
