@@ -2,6 +2,13 @@
 //! RNEA, support split, multibody ZMP, one leg's IK, forward kinematics.
 //! Run: `cargo bench -p compiler --bench dynamics`.
 //!
+//! Instruction counts (repeatable on a loaded machine; no hardware counters in this VM): with
+//! `THBIPC_BENCH_CALLS=N` the binary skips criterion and calls each function N times from its
+//! own `count_*` function, so `valgrind --tool=callgrind` gives the instructions per call as
+//! `count_*`'s inclusive cost / N, e.g.
+//! `THBIPC_BENCH_CALLS=10000 valgrind --tool=callgrind --callgrind-out-file=cg.out target/release/deps/dynamics-*`
+//! then `callgrind_annotate --inclusive=yes cg.out | grep count_`.
+//!
 //! Two groups: `wall/…` (criterion's wall clock) and `cpu/…` (this thread's CPU time, from
 //! `clock_gettime(CLOCK_THREAD_CPUTIME_ID)`), because the shared 2-core machine is often loaded
 //! several times over and wall time then measures the scheduler, not the code.
@@ -10,7 +17,7 @@
 use compiler::bundle::Support;
 use compiler::robot::*;
 use criterion::measurement::{Measurement, ValueFormatter};
-use criterion::{Criterion, Throughput, black_box, criterion_group, criterion_main};
+use criterion::{Criterion, Throughput, black_box, criterion_group};
 use nalgebra::{Isometry3, Vector3};
 
 fn sample(m: &Model) -> State {
@@ -140,4 +147,62 @@ criterion_group! {
     config = Criterion::default().with_measurement(ThreadCpuTime);
     targets = cpu
 }
-criterion_main!(wall_time, cpu_time);
+#[inline(never)]
+fn count_rnea(m: &Model, d: &mut Data, s: &State, n: usize) -> f64 {
+    (0..n).map(|_| rnea(m, d, black_box(&s.config), black_box(&s.velocity), black_box(&s.acceleration)).tau[3]).sum()
+}
+
+#[inline(never)]
+fn count_rnea_split(m: &Model, d: &mut Data, s: &State, n: usize) -> f64 {
+    let mut acc = 0.0;
+    for _ in 0..n {
+        rnea(m, d, black_box(&s.config), black_box(&s.velocity), black_box(&s.acceleration));
+        acc += support_wrenches(m, d, Support::Double, 0.0).map(|w| w.tau[3]).unwrap_or(0.0);
+    }
+    acc
+}
+
+#[inline(never)]
+fn count_zmp(m: &Model, d: &mut Data, s: &State, n: usize) -> f64 {
+    (0..n).map(|_| zmp(m, d, black_box(s), 0.0).map_or(0.0, |p| p.x)).sum()
+}
+
+#[inline(never)]
+fn count_forward_kinematics(m: &Model, d: &mut Data, s: &State, n: usize) -> f64 {
+    (0..n)
+        .map(|_| {
+            forward_kinematics(m, d, black_box(&s.config));
+            d.com_total.x
+        })
+        .sum()
+}
+
+#[inline(never)]
+fn count_leg_ik(m: &Model, pelvis: &Isometry3<f64>, ankle: &Isometry3<f64>, n: usize) -> f64 {
+    (0..n).map(|_| leg_ik(m, Foot::Left, black_box(pelvis), black_box(ankle)).map_or(0.0, |q| q[3])).sum()
+}
+
+/// The `THBIPC_BENCH_CALLS` mode (see the module docs).
+fn count_calls(n: usize) {
+    let m = Model::thbip2().expect("THBIP-II loads");
+    let mut d = Data::new(&m);
+    let s = sample(&m);
+    let q6: [f64; 6] = s.config.q[0..6].try_into().expect("six leg joints");
+    let ankle = leg_fk(&m, Foot::Left, &s.config.base, &q6);
+    let sum = count_rnea(&m, &mut d, &s, n)
+        + count_rnea_split(&m, &mut d, &s, n)
+        + count_zmp(&m, &mut d, &s, n)
+        + count_forward_kinematics(&m, &mut d, &s, n)
+        + count_leg_ik(&m, &s.config.base, &ankle, n);
+    println!("{n} calls each (checksum {sum:.6e})");
+}
+
+fn main() {
+    if let Some(n) = std::env::var("THBIPC_BENCH_CALLS").ok().and_then(|v| v.parse().ok()) {
+        count_calls(n);
+        return;
+    }
+    wall_time();
+    cpu_time();
+    Criterion::default().configure_from_args().final_summary();
+}

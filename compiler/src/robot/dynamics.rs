@@ -26,8 +26,9 @@
 //! sum exactly to the total wrench (force and moment). Each CoP must then lie inside its sole,
 //! which the verifier checks.
 
+use super::body_frame;
 use super::kinematics::{
-    Acceleration, Config, ContactWrench, Data, Velocity, Wrench, forward_kinematics, forward_motion, forward_pass,
+    Acceleration, Config, ContactWrench, Data, Velocity, Wrench, forward_kinematics, forward_motion,
 };
 use super::model::{GRAVITY, Model, NB, NQ, foot_body, leg_joints};
 use crate::bundle::Support;
@@ -107,35 +108,27 @@ pub fn center_of_mass(model: &Model, data: &mut Data, config: &Config) -> Vector
 
 /// Free-floating recursive Newton–Euler: joint torques and the total external wrench for the
 /// motion `(config, v, a)`. Sizes: 14 joints, 15 bodies; no allocation.
+///
+/// The recursion runs in body coordinates ([`super::body_frame`]); of [`Data`] it fills the
+/// world-frame positions (`rot`, `pos`, `axis`, `com`, `com_total`), which [`support_wrenches`]
+/// uses, not the world-frame motion fields (those are [`forward_motion`]'s).
 pub fn rnea<'d>(model: &Model, data: &'d mut Data, config: &Config, v: &Velocity, a: &Acceleration) -> &'d Wrenches {
-    forward_pass::<false>(model, data, config, v, a);
+    body_frame::newton_euler(model, data, config, v, a);
     let t = &model.tree;
-    for b in 0..NB {
-        data.force[b] = data.f[b];
-        data.moment[b] = data.n[b] + (data.com[b] - data.pos[b]).cross(&data.f[b]);
+    for b in 1..NB {
+        data.wrenches.tau[b - 1] = body_frame::joint_torque(t, data, b);
     }
-    for b in (1..NB).rev() {
-        let p = t.parent[b];
-        data.wrenches.tau[b - 1] = data.axis[b].dot(&data.moment[b]);
-        let (fb, mb) = (data.force[b], data.moment[b]);
-        data.force[p] += fb;
-        data.moment[p] += mb + (data.pos[b] - data.pos[p]).cross(&fb);
-    }
-    data.wrenches.external =
-        Wrench { force: data.force[0], torque: data.moment[0] + data.pos[0].cross(&data.force[0]) };
+    let (force, torque) = body_frame::external(data);
+    data.wrenches.external = Wrench { force, torque };
     &data.wrenches
 }
 
-/// The total external wrench from the kinematics alone (no backward pass): force (N) and moment
-/// about the world origin (N·m). Equal to [`rnea`]'s `external`, cheaper.
+/// The total external wrench: force (N) and moment about the world origin (N·m). Equal to
+/// [`rnea`]'s `external`, without the joint torques; fills the same [`Data`] fields as [`rnea`].
 pub fn external_wrench(model: &Model, data: &mut Data, config: &Config, v: &Velocity, a: &Acceleration) -> Wrench {
-    forward_pass::<false>(model, data, config, v, a);
-    let mut w = Wrench::ZERO;
-    for b in 0..NB {
-        w.force += data.f[b];
-        w.torque += data.com[b].cross(&data.f[b]) + data.n[b];
-    }
-    w
+    body_frame::newton_euler(model, data, config, v, a);
+    let (force, torque) = body_frame::external(data);
+    Wrench { force, torque }
 }
 
 /// The ZMP of a wrench (force, moment about the world origin) on the plane `z = ground_z`: the

@@ -119,7 +119,10 @@ impl ContactWrench {
 }
 
 /// Reusable workspace of the algorithms, sized for the model once ([`Data::new`]); all arrays
-/// are indexed by body (0 = pelvis) and hold world-frame values of the last call.
+/// are indexed by body (0 = pelvis) and hold world-frame values of the last call that set them:
+/// [`forward_kinematics`] the positions (`rot`, `pos`, `axis`, `com`, `com_total`);
+/// [`forward_motion`] those and every motion and Newton–Euler field; `rnea`, `external_wrench`
+/// and `zmp` the positions only (they recurse in body coordinates, kept privately).
 #[derive(Clone, Debug)]
 pub struct Data {
     /// Body orientation `G_{0_b}`.
@@ -152,6 +155,7 @@ pub struct Data {
     pub com_total: Vector3<f64>,
     pub(crate) wrenches: super::dynamics::Wrenches,
     pub(crate) support: super::dynamics::SupportDynamics,
+    pub(crate) bf: super::body_frame::BodyFrame,
 }
 
 impl Data {
@@ -175,6 +179,7 @@ impl Data {
             com_total: Vector3::zeros(),
             wrenches: super::dynamics::Wrenches::ZERO,
             support: super::dynamics::SupportDynamics::ZERO,
+            bf: super::body_frame::BodyFrame::ZERO,
         }
     }
 }

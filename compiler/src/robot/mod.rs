@@ -8,6 +8,7 @@
 //!
 //! Joint order everywhere (`q`, `tau`, bundles, CSV): [`JOINT_NAMES`].
 
+mod body_frame;
 pub mod config;
 pub mod dynamics;
 pub mod error;

@@ -76,6 +76,8 @@ pub(crate) struct Tree {
     pub k2: [Matrix3<f64>; NB],
     /// Joint axis in the parent frame (= r0 · axis, unchanged by the joint's own rotation).
     pub axis_parent: [Vector3<f64>; NB],
+    /// Joint axis in the joint (child body) frame.
+    pub axis_local: [Vector3<f64>; NB],
     pub mass: [f64; NB],
     pub com: [Vector3<f64>; NB],
     pub inertia: [Matrix3<f64>; NB],
@@ -382,6 +384,7 @@ fn hot_tree(bodies: &[Body], joints: &[Joint]) -> Tree {
         k1: [Matrix3::zeros(); NB],
         k2: [Matrix3::zeros(); NB],
         axis_parent: [Vector3::zeros(); NB],
+        axis_local: [Vector3::zeros(); NB],
         mass: [0.0; NB],
         com: [Vector3::zeros(); NB],
         inertia: [Matrix3::zeros(); NB],
@@ -407,6 +410,7 @@ fn hot_tree(bodies: &[Body], joints: &[Joint]) -> Tree {
         t.k1[b] = r0 * k;
         t.k2[b] = r0 * k * k;
         t.axis_parent[b] = r0 * j.axis;
+        t.axis_local[b] = j.axis;
         if (r0 - Matrix3::identity()).norm() < 1e-15 {
             for (k, e) in [Vector3::x(), Vector3::y(), Vector3::z()].iter().enumerate() {
                 if (j.axis - e).norm() < 1e-15 {
@@ -510,13 +514,25 @@ fn validate_against_urdf(model: &Model, file: &str) -> Result<(), RobotError> {
 #[inline(always)]
 pub(crate) fn child_rotation(t: &Tree, b: usize, rp: &Matrix3<f64>, q: f64) -> Matrix3<f64> {
     let (s, c) = super::fastmath::sin_cos(q);
+    child_rotation_sc(t, b, rp, s, c)
+}
+
+/// [`child_rotation`] from the joint angle's sine and cosine.
+#[inline(always)]
+pub(crate) fn child_rotation_sc(t: &Tree, b: usize, rp: &Matrix3<f64>, s: f64, c: f64) -> Matrix3<f64> {
     let (c0, c1, c2) = (rp.column(0), rp.column(1), rp.column(2));
     match t.kind[b] {
         1 => Matrix3::from_columns(&[c0.into_owned(), c1 * c + c2 * s, c2 * c - c1 * s]),
         2 => Matrix3::from_columns(&[c0 * c - c2 * s, c1.into_owned(), c0 * s + c2 * c]),
         3 => Matrix3::from_columns(&[c0 * c + c1 * s, c1 * c - c0 * s, c2.into_owned()]),
-        _ => rp * (t.r0[b] + t.k1[b] * s + t.k2[b] * (1.0 - c)),
+        _ => rp * joint_rotation(t, b, s, c),
     }
+}
+
+/// The joint's rotation parent ← child, `r0 + sin q · k1 + (1 − cos q) · k2`.
+#[inline(always)]
+pub(crate) fn joint_rotation(t: &Tree, b: usize, s: f64, c: f64) -> Matrix3<f64> {
+    t.r0[b] + t.k1[b] * s + t.k2[b] * (1.0 - c)
 }
 
 /// World direction of body `b`'s joint axis given the parent's orientation `rp`.
