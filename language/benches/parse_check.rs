@@ -1,7 +1,7 @@
 //! Parse + check of generated missions of 1k, 10k and 100k statements (target: ≤ 50 ms for 10k,
 //! linear in size). Run: `cargo bench -p language --bench parse_check`.
 
-use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
+use criterion::{BenchmarkId, Criterion, Throughput, criterion_group};
 use language::{FileSystem, SourceDb};
 use std::hint::black_box;
 use std::path::Path;
@@ -63,4 +63,19 @@ fn parse_check(c: &mut Criterion) {
 }
 
 criterion_group!(benches, parse_check);
-criterion_main!(benches);
+
+/// `PARSE_CHECK_ONCE=N` parses and checks one mission of `N` statements and exits, for instruction
+/// counts under `valgrind --tool=callgrind` (criterion's warm-up would dominate them).
+fn main() {
+    if let Some(n) = std::env::var("PARSE_CHECK_ONCE").ok().and_then(|v| v.parse::<usize>().ok()) {
+        let text = mission(n);
+        let mut db = SourceDb::new();
+        let root = db.add("big.walk", text.as_str());
+        let checked = language::check_source(&mut db, root, &NoFiles);
+        assert!(checked.diagnostics.is_empty(), "{:?}", checked.diagnostics.first());
+        println!("{} statements", checked.program.map_or(0, |p| p.missions[0].statements.len()));
+        return;
+    }
+    benches();
+    Criterion::default().configure_from_args().final_summary();
+}

@@ -13,6 +13,8 @@ use crate::suggest;
 use pest::Parser as _;
 use pest::iterators::Pair;
 
+mod fast;
+
 #[derive(pest_derive::Parser)]
 #[grammar = "walk.pest"]
 struct WalkParser;
@@ -26,7 +28,13 @@ pub struct Parsed {
 
 /// Parse one file. Never panics; syntax errors become `E00xx` diagnostics.
 pub fn parse(id: FileId, text: &str) -> Parsed {
-    let mut p = Driver { id, text, items: Vec::new(), stack: Vec::new(), diags: Vec::new() };
+    parse_with(id, text, true)
+}
+
+/// [`parse`], with the hand-written fast path for simple statement lines on or off (off: every line
+/// goes through the pest grammar; the tests compare both).
+fn parse_with(id: FileId, text: &str, fast_path: bool) -> Parsed {
+    let mut p = Driver { id, text, fast_path, items: Vec::new(), stack: Vec::new(), diags: Vec::new() };
     p.run();
     let comments = scan_comments(id, text);
     Parsed { file: File { id, items: p.items, comments }, diagnostics: p.diags }
@@ -84,6 +92,7 @@ impl Frame {
 struct Driver<'t> {
     id: FileId,
     text: &'t str,
+    fast_path: bool,
     items: Vec<Item>,
     stack: Vec<Frame>,
     diags: Vec<Diagnostic>,
@@ -110,6 +119,14 @@ impl<'t> Driver<'t> {
             let ctx = self.ctx();
             if ctx == Ctx::Opaque {
                 pos = self.skip_line(pos, Ctx::Opaque);
+                continue;
+            }
+            if ctx == Ctx::Stmts
+                && self.fast_path
+                && let Some((stmt, end)) = fast::stmt(self.id, text, pos)
+            {
+                self.push_stmt(stmt);
+                pos = end;
                 continue;
             }
             let rest = &text[pos..];
@@ -996,5 +1013,141 @@ mod tests {
         let p = parse_str(text);
         let c: Vec<&str> = p.file.comments.iter().map(|s| &text[s.range()]).collect();
         assert_eq!(c, vec!["# head", "# trailing"]);
+    }
+}
+
+/// The fast path (`fast.rs`) must build exactly the tree and diagnostics of the pest grammar.
+#[cfg(test)]
+mod fast_path_tests {
+    use super::*;
+    use std::path::{Path, PathBuf};
+
+    fn both(text: &str) {
+        let fast = parse_with(FileId(0), text, true);
+        let pest = parse_with(FileId(0), text, false);
+        assert_eq!(fast.file, pest.file, "tree differs for:\n{text}");
+        assert_eq!(
+            format!("{:?}", fast.diagnostics),
+            format!("{:?}", pest.diagnostics),
+            "diagnostics differ for:\n{text}"
+        );
+    }
+
+    fn files_under(dir: &Path, out: &mut Vec<PathBuf>) {
+        let Ok(entries) = std::fs::read_dir(dir) else { return };
+        for e in entries.flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                files_under(&p, out);
+            } else {
+                out.push(p);
+            }
+        }
+    }
+
+    #[test]
+    fn fast_path_agrees_with_pest_on_examples_goldens_stdlib_and_fuzz_corpus() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+        let mut files = Vec::new();
+        for dir in ["examples", "stdlib", "tests/golden", "fuzz/corpus", "fuzz/seeds", "fuzz/artifacts"] {
+            files_under(&root.join(dir), &mut files);
+        }
+        files.sort();
+        let mut walk_files = 0;
+        let mut fast_lines = 0;
+        for f in &files {
+            let Ok(bytes) = std::fs::read(f) else { continue };
+            // The fuzz target reads its input as lossy UTF-8; do the same.
+            let text = String::from_utf8_lossy(&bytes);
+            both(&text);
+            if f.extension().is_some_and(|e| e == "walk") {
+                walk_files += 1;
+            }
+            fast_lines += text.lines().filter(|l| fast::stmt(FileId(0), l.trim_start(), 0).is_some()).count();
+        }
+        assert!(walk_files >= 70, "only {walk_files} .walk files found");
+        assert!(fast_lines >= 50, "only {fast_lines} lines took the fast path");
+    }
+
+    #[test]
+    fn fast_path_agrees_with_pest_on_edge_cases() {
+        let lines = [
+            "walk 0.32 m",
+            "walk 0.32m",
+            "walk 1.",
+            "walk 1.5.3 m",
+            "walk .5 m",
+            "walk -1 m",
+            "walk +2 cm",
+            "walk 1 m/s",
+            "walk 1 cm/s",
+            "walk 1 meters",
+            "walk 1 mm # c",
+            "walk 1 m#c",
+            "walk 1 m;walk 2 m; stand 1 s",
+            "walk 1 m}",
+            "walk 1 m }",
+            "walk\t1\tm\t",
+            "walk 1 m\r",
+            "walk\r1 m",
+            "walk 1 m forward",
+            "walk 1 m with step_length 0.1 m",
+            "walk 1",
+            "walk",
+            "walk m",
+            "walk 1 at",
+            "walk 1 m m",
+            "walk 1 é",
+            "walk 1 m é",
+            "walker 1 m",
+            "walk_1 1 m",
+            "stand 500 ms",
+            "stand 2 s",
+            "stand 2 %",
+            "stand 5 deg/s",
+            "turn left 30 deg  # a comment",
+            "turn right 30 deg",
+            "turn 30 deg",
+            "turn left30 deg",
+            "turn left, 30 deg",
+            "turn leftish 30 deg",
+            "turn up 30 deg",
+            "turn left 30 rad/s",
+            "sidestep right 5 cm",
+            "sidestep 5 cm",
+            "sidestep left 5",
+            "climb stairs up 3",
+            "climb stairs down 3",
+            "climb stairs down 3 steps",
+            "climb stairs sideways 3",
+            "climb stair up 3",
+            "climb stairs up 3#x",
+            "climb stairs up -3",
+            "climb stairs up 3 m",
+            "kick right strength 80 % toward 0 deg",
+            "navigate to (2.00 m, 2.00 m) facing 90 deg planner astar deadline 200 ms",
+        ];
+        for line in lines {
+            both(&format!("mission m {{\n  {line}\n}}\n"));
+            both(&format!("mission m {{ {line} }}"));
+            both(&format!("mission m {{\n{line}"));
+            both(&format!("routine r() {{\n  repeat 2 {{\n    {line}\n  }}\n}}\nmission m {{\n  r()\n}}\n"));
+            // Outside a statement block the fast path must not be used at all.
+            both(&format!("{line}\n"));
+            both(&format!("map a 5 m x 5 m resolution 1 cm {{\n  {line}\n}}\n"));
+        }
+        let all = lines.join("\n  ");
+        both(&format!("mission m {{\n  {all}\n}}\n"));
+    }
+
+    #[test]
+    fn fast_path_takes_the_simple_forms_and_declines_the_rest() {
+        for line in ["walk 0.32 m", "turn left 30 deg  # c", "stand 500 ms", "sidestep right 5 cm", "climb stairs up 3"]
+        {
+            assert!(fast::stmt(FileId(0), line, 0).is_some(), "{line}");
+        }
+        for line in ["walk 1 m forward", "walk 1 meters", "kick left toward 0 deg", "walk 1m", "turn left30 deg"] {
+            assert!(fast::stmt(FileId(0), line, 0).is_none(), "{line}");
+        }
     }
 }

@@ -1,0 +1,175 @@
+//! A fast path for the commonest statement lines, `KEYWORD [SIDE] NUMBER [UNIT]`:
+//! `walk 0.32 m`, `turn left 30 deg  # …`, `stand 500 ms`, `sidestep right 5 cm`, `climb stairs up 3`.
+//!
+//! The pest grammar stays the parser of record: this recogniser accepts only lines whose parse by
+//! the grammar is obvious, builds exactly the tree the pest path builds (same spans, same text), and
+//! declines (returns `None`) on anything else, which then goes to pest. The parser tests run both
+//! paths over every example, golden input and fuzz seed and require identical trees.
+
+use crate::ast::{Ident, Side, Stmt, StmtKind, Value};
+use crate::source::{FileId, Span};
+
+/// The units the grammar's `unit` rule lists by name (any other word goes to pest).
+const UNITS: [&str; 12] = ["m/s", "cm/s", "deg/s", "rad/s", "%", "mm", "ms", "m", "cm", "deg", "rad", "s"];
+
+/// Try the fast path on the statement starting at `pos` (the first byte of its keyword). Returns the
+/// statement and the position pest's line rule would stop at (after a `;`, before a newline or `}`).
+pub(super) fn stmt(id: FileId, text: &str, pos: usize) -> Option<(Stmt, usize)> {
+    let mut c = Cursor { b: text.as_bytes(), i: pos };
+    let kw = c.word();
+    let kind = match kw {
+        "stand" => StmtKind::Stand { duration: c.spaced_quantity(id, text)? },
+        "walk" => StmtKind::Walk { distance: c.spaced_quantity(id, text)?, dir: None },
+        "turn" => {
+            c.spaces()?;
+            let save = c.i;
+            let side = c.side(id);
+            if side.is_none() {
+                c.i = save;
+                StmtKind::Turn { side: None, angle: c.quantity(id, text)? }
+            } else {
+                StmtKind::Turn { side, angle: c.spaced_quantity(id, text)? }
+            }
+        }
+        "sidestep" => {
+            c.spaces()?;
+            let side = c.side(id)?;
+            StmtKind::Sidestep { side, distance: c.spaced_quantity(id, text)? }
+        }
+        "climb" => {
+            c.spaces()?;
+            if c.word() != "stairs" {
+                return None;
+            }
+            c.spaces()?;
+            let up = match c.word() {
+                "up" => true,
+                "down" => false,
+                _ => return None,
+            };
+            StmtKind::Stairs { up, count: c.spaced_quantity(id, text)? }
+        }
+        _ => return None,
+    };
+    let end = c.i;
+    let consumed = c.line_end()?;
+    Some((Stmt { kind, with: Vec::new(), span: Span::new(id, pos, end) }, consumed))
+}
+
+struct Cursor<'b> {
+    b: &'b [u8],
+    i: usize,
+}
+
+fn is_ident(b: u8) -> bool {
+    b.is_ascii_alphanumeric() || b == b'_'
+}
+
+/// Bytes that may follow a token on a fast-path line: whitespace, a comment, or a line's end.
+fn ends_token(b: Option<&u8>) -> bool {
+    matches!(b, None | Some(b' ' | b'\t' | b'\r' | b'\n' | b'#' | b';' | b'}'))
+}
+
+impl<'b> Cursor<'b> {
+    fn peek(&self) -> Option<&u8> {
+        self.b.get(self.i)
+    }
+
+    /// A word of letters, digits and `_` (empty if none), as text.
+    fn word(&mut self) -> &'b str {
+        let start = self.i;
+        while self.peek().is_some_and(|&b| is_ident(b)) {
+            self.i += 1;
+        }
+        // Only ASCII bytes were consumed, so this is a char boundary.
+        std::str::from_utf8(&self.b[start..self.i]).unwrap_or("")
+    }
+
+    /// One or more spaces or tabs (the only separators the fast path accepts between tokens).
+    fn spaces(&mut self) -> Option<()> {
+        let start = self.i;
+        while matches!(self.peek(), Some(b' ' | b'\t')) {
+            self.i += 1;
+        }
+        (self.i > start).then_some(())
+    }
+
+    /// `left` or `right` as a whole word.
+    fn side(&mut self, id: FileId) -> Option<(Side, Span)> {
+        let start = self.i;
+        let side = match self.word() {
+            "left" => Side::Left,
+            "right" => Side::Right,
+            _ => return None,
+        };
+        Some((side, Span::new(id, start, self.i)))
+    }
+
+    fn spaced_quantity(&mut self, id: FileId, text: &str) -> Option<Value> {
+        self.spaces()?;
+        self.quantity(id, text)
+    }
+
+    /// `NUMBER` or `NUMBER UNIT` (unit one of [`UNITS`], after at least one space), ending the line's
+    /// content or followed by whitespace.
+    fn quantity(&mut self, id: FileId, text: &str) -> Option<Value> {
+        let start = self.i;
+        if matches!(self.peek(), Some(b'-' | b'+')) {
+            self.i += 1;
+        }
+        self.digits()?;
+        if self.peek() == Some(&b'.') {
+            self.i += 1;
+            self.digits()?;
+        }
+        let num_end = self.i;
+        if !ends_token(self.peek()) {
+            return None;
+        }
+        let num_text = &text[start..num_end];
+        let number = num_text.parse::<f64>().unwrap_or(f64::NAN);
+        let save = self.i;
+        let unit = if self.spaces().is_some() && self.peek().is_some_and(|b| !ends_token(Some(b))) {
+            let ustart = self.i;
+            while !ends_token(self.peek()) {
+                self.i += 1;
+            }
+            let u = &text[ustart..self.i];
+            if !UNITS.contains(&u) {
+                return None;
+            }
+            Some(Ident { name: u.to_string(), span: Span::new(id, ustart, self.i) })
+        } else {
+            self.i = save;
+            None
+        };
+        let end = self.i;
+        Some(Value::Quantity { number, text: num_text.to_string(), unit, span: Span::new(id, start, end) })
+    }
+
+    fn digits(&mut self) -> Option<()> {
+        let start = self.i;
+        while self.peek().is_some_and(u8::is_ascii_digit) {
+            self.i += 1;
+        }
+        (self.i > start).then_some(())
+    }
+
+    /// Trailing whitespace and an optional comment, then the line's end: returns where pest's line
+    /// rule stops (after `;`, at a newline, `}` or the end of the input), or `None` if more follows.
+    fn line_end(&mut self) -> Option<usize> {
+        while matches!(self.peek(), Some(b' ' | b'\t' | b'\r')) {
+            self.i += 1;
+        }
+        if self.peek() == Some(&b'#') {
+            while self.peek().is_some_and(|&b| b != b'\n') {
+                self.i += 1;
+            }
+        }
+        match self.peek() {
+            None | Some(b'\n' | b'}') => Some(self.i),
+            Some(b';') => Some(self.i + 1),
+            Some(_) => None,
+        }
+    }
+}
