@@ -5,6 +5,9 @@
 //! or the robot's reach is a diagnostic on its statement; a step is never clipped or shortened
 //! (a distance is split into equal steps no longer than the gait's step length, exactly).
 
+// Diagnostics are the project's one error type (136 B); these are cold paths.
+#![allow(clippy::result_large_err)]
+
 use super::model::TransitionModel;
 use super::navigate::{NavOutcome, navigate};
 use super::params::{FootstepParams, PlanOptions};

@@ -175,13 +175,11 @@ pub fn rrt(graph: &mut Graph, roots: &[u32], limits: Limits, seed: u64, bounds: 
     }
 }
 
+/// Footholds with their swing heights, and the path cost.
+type Tail = (Vec<(Foothold, f64)>, u64);
+
 /// A small weighted A* from one tree node into the goal region.
-fn connect(
-    graph: &Graph,
-    support: Foothold,
-    other: Foothold,
-    t0: Instant,
-) -> (Option<(Vec<(Foothold, f64)>, u64)>, u64) {
+fn connect(graph: &Graph, support: Foothold, other: Foothold, t0: Instant) -> (Option<Tail>, u64) {
     let options = PlanOptions { initial_epsilon: 2.0, epsilon_step: 0.0, ..graph.options.clone() };
     let heuristic: &DistanceToGoal = graph.heuristic;
     let mut local = Graph::new(graph.terrain, graph.params, graph.model, &options, heuristic, graph.goal);

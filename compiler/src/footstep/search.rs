@@ -473,7 +473,7 @@ impl Limits {
             return true;
         }
         if let Some((t0, secs)) = self.wall
-            && expansions % 64 == 0
+            && expansions.is_multiple_of(64)
         {
             return t0.elapsed().as_secs_f64() > secs;
         }

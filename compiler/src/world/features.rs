@@ -4,6 +4,9 @@
 //! features overlap, the higher top wins (on a tie the later feature wins), so a platform drawn
 //! on a platform is the higher one and the cell's kind is the winning feature's.
 
+// Diagnostics are the project's one error type (136 B); these are cold paths.
+#![allow(clippy::result_large_err)]
+
 use super::{CellKind, GridMap, mm};
 use language::Diagnostic;
 use language::ir::{Feature, FeatureKind};

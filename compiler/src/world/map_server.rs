@@ -8,6 +8,9 @@
 //! `0..=max_height` metres for free and occupied cells; without it free cells are floor (z = 0)
 //! and occupied cells stand `max_height` high. Unknown cells are walls: never stood on or crossed.
 
+// Diagnostics are the project's one error type (136 B); these are cold paths.
+#![allow(clippy::result_large_err)]
+
 use super::{CellKind, GridMap, MAX_CELLS, WALL_MM, mm};
 use language::ir::MapFile;
 use language::{Diagnostic, Span};

@@ -8,6 +8,9 @@
 //! What the footstep search needs from the map beyond the raw cells (window height ranges, the
 //! distance transform) is precomputed once per map and robot in [`terrain::Terrain`].
 
+// Diagnostics are the project's one error type (136 B); these are cold paths.
+#![allow(clippy::result_large_err)]
+
 pub mod features;
 pub mod map_server;
 pub mod terrain;
@@ -88,10 +91,11 @@ impl GridMap {
             Some(file) => map_server::load(&decl.name, file, read)?,
             None => {
                 let res = decl.resolution;
-                let bad = !(res.is_finite() && res > 0.0)
-                    || !decl.size.iter().all(|s| s.is_finite() && *s > 0.0)
-                    || !decl.origin.iter().all(|o| o.is_finite());
-                if bad {
+                let ok = res.is_finite()
+                    && res > 0.0
+                    && decl.size.iter().all(|s| s.is_finite() && *s > 0.0)
+                    && decl.origin.iter().all(|o| o.is_finite());
+                if !ok {
                     return Err(Diagnostic::error(
                         "E0402",
                         format!("map `{}` has a non-positive size or resolution", decl.name),
