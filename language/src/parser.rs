@@ -1126,6 +1126,38 @@ mod fast_path_tests {
             "climb stairs up 3 m",
             "kick right strength 80 % toward 0 deg",
             "navigate to (2.00 m, 2.00 m) facing 90 deg planner astar deadline 200 ms",
+            "walk 0.48 m with step_length 0.12 m, cycle 2 s",
+            "walk 0.48 m with step_length 0.12 m,cycle 2 s",
+            "walk 0.48 m with step_length 0.12 m , cycle 2 s",
+            "walk 0.48 m with step_length 0.12 m,",
+            "walk 0.48 m with step_length 0.12 m cycle 2 s",
+            "walk 0.48 m with",
+            "walk 0.48 m with 5 m",
+            "walk 0.48 m with with 5 m",
+            "walk 0.48 m with sole level",
+            "walk 0.48 m with foot_lift 3 cm # c",
+            "walk 0.48 m withx 3 cm",
+            "walk 1 m backward with single_support 70 %, double_support 30 %",
+            "walk 1 m backward",
+            "walk 1 m forward;",
+            "walk 1 m left",
+            "walk 1 m right }",
+            "walk 1 m direction 30 deg",
+            "walk 1 m backwards",
+            "walk 1 m backward forward",
+            "stand 1 s with zmp_margin 1 cm",
+            "turn left 30 deg with cycle 1 s",
+            "climb stairs up 3 with foot_lift 5 cm",
+            "sidestep left 5 cm with step_length 5 cm",
+            "kick right toward 0 deg",
+            "kick left strength 80 % toward 10 deg",
+            "kick left strength 80 % toward 10 deg with cycle 2 s",
+            "kick left strength 80 %toward 10 deg",
+            "kick left strength 80 % towards 10 deg",
+            "kick left toward",
+            "kick toward 0 deg",
+            "kick left strength toward 0 deg",
+            "kick left toward 0 deg strength 80 %",
         ];
         for line in lines {
             both(&format!("mission m {{\n  {line}\n}}\n"));
@@ -1146,7 +1178,12 @@ mod fast_path_tests {
         {
             assert!(fast::stmt(FileId(0), line, 0).is_some(), "{line}");
         }
-        for line in ["walk 1 m forward", "walk 1 meters", "kick left toward 0 deg", "walk 1m", "turn left30 deg"] {
+        for line in ["walk 1 m with step_length 0.12 m, cycle 2 s", "walk 1 m backward", "kick left toward 0 deg"] {
+            assert!(fast::stmt(FileId(0), line, 0).is_some(), "{line}");
+        }
+        for line in
+            ["walk 1 m direction 9 deg", "walk 1 meters", "walk 1 m with sole level", "walk 1m", "turn left30 deg"]
+        {
             assert!(fast::stmt(FileId(0), line, 0).is_none(), "{line}");
         }
     }

@@ -26,7 +26,6 @@ fn thbip2_cycle_fits_the_budget_at_200_hz() {
 }
 
 #[test]
-#[ignore = "compiler::verify::bus still budgets packed feedback and a 1-byte SYNC; enable once it adopts the frame list of /work/notes/bus-schedule-runtime.md"]
 fn runtime_schedule_mirrors_the_compiler_bus_budget() {
     let (robot, layout) = robot();
     let model = compiler::robot::Model::thbip2().unwrap();

@@ -52,10 +52,11 @@ fn mat_tr_mul(m: &Matrix3<f64>, v: V3) -> V3 {
     arr(&m.tr_mul(&vec(v)))
 }
 
-/// `Eᵀ v`: parent coordinates → body `b` coordinates (`E` = joint rotation parent ← child).
+/// `Eᵀ v`: parent coordinates → body coordinates (`E` = joint rotation parent ← child). `K` is
+/// the joint kind ([`Tree::kind`]): 1/2/3 a plane rotation about x/y/z, 0 the general matrix.
 #[inline(always)]
-fn to_child(t: &Tree, e: &Matrix3<f64>, b: usize, s: f64, c: f64, v: V3) -> V3 {
-    match t.kind[b] {
+fn to_child<const K: u8>(e: &Matrix3<f64>, s: f64, c: f64, v: V3) -> V3 {
+    match K {
         1 => [v[0], c * v[1] + s * v[2], c * v[2] - s * v[1]],
         2 => [c * v[0] - s * v[2], v[1], s * v[0] + c * v[2]],
         3 => [c * v[0] + s * v[1], c * v[1] - s * v[0], v[2]],
@@ -63,10 +64,10 @@ fn to_child(t: &Tree, e: &Matrix3<f64>, b: usize, s: f64, c: f64, v: V3) -> V3 {
     }
 }
 
-/// `E v`: body `b` coordinates → parent coordinates.
+/// `E v`: body coordinates → parent coordinates.
 #[inline(always)]
-fn to_parent(t: &Tree, e: &Matrix3<f64>, b: usize, s: f64, c: f64, v: V3) -> V3 {
-    match t.kind[b] {
+fn to_parent<const K: u8>(e: &Matrix3<f64>, s: f64, c: f64, v: V3) -> V3 {
+    match K {
         1 => [v[0], c * v[1] - s * v[2], s * v[1] + c * v[2]],
         2 => [c * v[0] + s * v[2], v[1], c * v[2] - s * v[0]],
         3 => [c * v[0] - s * v[1], s * v[0] + c * v[1], v[2]],
@@ -74,17 +75,28 @@ fn to_parent(t: &Tree, e: &Matrix3<f64>, b: usize, s: f64, c: f64, v: V3) -> V3 
     }
 }
 
+/// `(axis · k, a × axis · k)` in body coordinates.
+#[inline(always)]
+fn axis_terms<const K: u8>(axis: &Vector3<f64>, a: V3, k: f64) -> (V3, V3) {
+    match K {
+        1 => ([k, 0.0, 0.0], [0.0, a[2] * k, -a[1] * k]),
+        2 => ([0.0, k, 0.0], [-a[2] * k, 0.0, a[0] * k]),
+        3 => ([0.0, 0.0, k], [a[1] * k, -a[0] * k, 0.0]),
+        _ => {
+            let z = scale(arr(axis), k);
+            (z, cross(a, z))
+        }
+    }
+}
+
 /// `v · axis` (body coordinates).
 #[inline(always)]
-fn along_axis(t: &Tree, b: usize, v: V3) -> f64 {
-    match t.kind[b] {
+fn along_axis<const K: u8>(axis: &Vector3<f64>, v: V3) -> f64 {
+    match K {
         1 => v[0],
         2 => v[1],
         3 => v[2],
-        _ => {
-            let a = &t.axis_local[b];
-            a.x * v[0] + a.y * v[1] + a.z * v[2]
-        }
+        _ => axis.x * v[0] + axis.y * v[1] + axis.z * v[2],
     }
 }
 
@@ -109,6 +121,8 @@ pub(crate) struct BodyFrame {
     /// Joint force (N) and moment about the joint origin (N·m) in body coordinates.
     pub force: [V3; NB],
     pub moment: [V3; NB],
+    /// Joint torque of each body's joint (N·m; entry 0 unused).
+    pub tau: [f64; NB],
 }
 
 impl BodyFrame {
@@ -117,7 +131,15 @@ impl BodyFrame {
         e: [Matrix3::new(1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0); NB],
         force: [[0.0; 3]; NB],
         moment: [[0.0; 3]; NB],
+        tau: [0.0; NB],
     };
+}
+
+/// Body-frame velocity and acceleration of every body: ω, α, origin acceleration − g.
+struct Motion {
+    w: [V3; NB],
+    al: [V3; NB],
+    acc: [V3; NB],
 }
 
 /// Forward pass (world positions + body-frame Newton–Euler terms) and backward accumulation of
@@ -130,67 +152,93 @@ pub(crate) fn newton_euler(model: &Model, data: &mut Data, config: &Config, v: &
     let r0 = *config.base.rotation.to_rotation_matrix().matrix();
     data.rot[0] = r0;
     data.pos[0] = config.base.translation.vector;
-    // Body-frame velocity and acceleration per body: ω, α, origin acceleration minus gravity.
-    let mut w = [[0.0; 3]; NB];
-    let mut al = [[0.0; 3]; NB];
-    let mut acc = [[0.0; 3]; NB];
-    w[0] = mat_tr_mul(&r0, arr(&v.angular));
-    al[0] = mat_tr_mul(&r0, arr(&a.angular));
-    acc[0] = mat_tr_mul(&r0, add(arr(&a.linear), [0.0, 0.0, GRAVITY]));
-    let mut mc = Vector3::zeros();
-    for b in 0..NB {
-        if b > 0 {
-            let p = t.parent[b];
-            let (s, c) = sin_cos(config.q[b - 1]);
-            data.bf.sc[b] = (s, c);
-            let rp = data.rot[p];
-            data.pos[b] = data.pos[p] + rp * t.origin_pos[b];
-            data.axis[b] = joint_axis(t, b, &rp);
-            if t.kind[b] == 0 {
-                data.bf.e[b] = joint_rotation(t, b, s, c);
-            }
-            data.rot[b] = child_rotation_sc(t, b, &rp, s, c);
-            let e = &data.bf.e[b];
-            let d = arr(&t.origin_pos[b]);
-            let (wp, ap) = (w[p], al[p]);
-            let acc_p = add(add(acc[p], cross(ap, d)), cross(wp, cross(wp, d)));
-            let wpc = to_child(t, e, b, s, c, wp);
-            let apc = to_child(t, e, b, s, c, ap);
-            acc[b] = to_child(t, e, b, s, c, acc_p);
-            let z = arr(&t.axis_local[b]);
-            let (qd, qdd) = (v.qd[b - 1], a.qdd[b - 1]);
-            let zqd = scale(z, qd);
-            w[b] = add(wpc, zqd);
-            al[b] = add(add(apc, scale(z, qdd)), cross(wpc, zqd));
+    let mut m = Motion { w: [[0.0; 3]; NB], al: [[0.0; 3]; NB], acc: [[0.0; 3]; NB] };
+    m.w[0] = mat_tr_mul(&r0, arr(&v.angular));
+    m.al[0] = mat_tr_mul(&r0, arr(&a.angular));
+    m.acc[0] = mat_tr_mul(&r0, add(arr(&a.linear), [0.0, 0.0, GRAVITY]));
+    let mut mc = body_terms(t, data, &m, 0);
+    for b in 1..NB {
+        let (q, qd, qdd) = (config.q[b - 1], v.qd[b - 1], a.qdd[b - 1]);
+        match t.kind[b] {
+            1 => forward_joint::<1>(t, data, &mut m, b, q, qd, qdd),
+            2 => forward_joint::<2>(t, data, &mut m, b, q, qd, qdd),
+            3 => forward_joint::<3>(t, data, &mut m, b, q, qd, qdd),
+            _ => forward_joint::<0>(t, data, &mut m, b, q, qd, qdd),
         }
-        let com = data.pos[b] + data.rot[b] * t.com[b];
-        data.com[b] = com;
-        mc += com * t.mass[b];
-        let cb = arr(&t.com[b]);
-        let (wb, ab) = (w[b], al[b]);
-        let a_c = add(add(acc[b], cross(ab, cb)), cross(wb, cross(wb, cb)));
-        let f = scale(a_c, t.mass[b]);
-        let n = add(inertia(t, b, ab), cross(wb, inertia(t, b, wb)));
-        data.bf.force[b] = f;
-        data.bf.moment[b] = add(n, cross(cb, f));
+        mc += body_terms(t, data, &m, b);
     }
     data.com_total = mc / model.total_mass;
     for b in (1..NB).rev() {
-        let p = t.parent[b];
-        let (s, c) = data.bf.sc[b];
-        let e = &data.bf.e[b];
-        let fp = to_parent(t, e, b, s, c, data.bf.force[b]);
-        let mp = to_parent(t, e, b, s, c, data.bf.moment[b]);
-        let d = arr(&t.origin_pos[b]);
-        data.bf.force[p] = add(data.bf.force[p], fp);
-        data.bf.moment[p] = add(add(data.bf.moment[p], mp), cross(d, fp));
+        match t.kind[b] {
+            1 => backward_joint::<1>(t, data, b),
+            2 => backward_joint::<2>(t, data, b),
+            3 => backward_joint::<3>(t, data, b),
+            _ => backward_joint::<0>(t, data, b),
+        }
     }
+}
+
+/// Body `b`'s world pose and its body-frame motion from its parent's.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn forward_joint<const K: u8>(t: &Tree, data: &mut Data, m: &mut Motion, b: usize, q: f64, qd: f64, qdd: f64) {
+    let p = t.parent[b];
+    let (s, c) = sin_cos(q);
+    data.bf.sc[b] = (s, c);
+    let rp = data.rot[p];
+    data.pos[b] = data.pos[p] + rp * t.origin_pos[b];
+    data.axis[b] = joint_axis(t, b, &rp);
+    if K == 0 {
+        data.bf.e[b] = joint_rotation(t, b, s, c);
+    }
+    data.rot[b] = child_rotation_sc(t, b, &rp, s, c);
+    let e = &data.bf.e[b];
+    let d = arr(&t.origin_pos[b]);
+    let (wp, ap) = (m.w[p], m.al[p]);
+    let acc_p = add(add(m.acc[p], cross(ap, d)), cross(wp, cross(wp, d)));
+    let wpc = to_child::<K>(e, s, c, wp);
+    let apc = to_child::<K>(e, s, c, ap);
+    m.acc[b] = to_child::<K>(e, s, c, acc_p);
+    let (zqd, wz) = axis_terms::<K>(&t.axis_local[b], wpc, qd);
+    let (zqdd, _) = axis_terms::<K>(&t.axis_local[b], wpc, qdd);
+    m.w[b] = add(wpc, zqd);
+    m.al[b] = add(add(apc, zqdd), wz);
+}
+
+/// Body `b`'s world CoM (returned times its mass) and its Newton–Euler wrench about its origin.
+#[inline(always)]
+fn body_terms(t: &Tree, data: &mut Data, m: &Motion, b: usize) -> Vector3<f64> {
+    let com = data.pos[b] + data.rot[b] * t.com[b];
+    data.com[b] = com;
+    let cb = arr(&t.com[b]);
+    let (wb, ab) = (m.w[b], m.al[b]);
+    let a_c = add(add(m.acc[b], cross(ab, cb)), cross(wb, cross(wb, cb)));
+    let f = scale(a_c, t.mass[b]);
+    let n = add(inertia(t, b, ab), cross(wb, inertia(t, b, wb)));
+    data.bf.force[b] = f;
+    data.bf.moment[b] = add(n, cross(cb, f));
+    com * t.mass[b]
+}
+
+/// Adds body `b`'s joint wrench to its parent's and stores the joint torque.
+#[inline(always)]
+fn backward_joint<const K: u8>(t: &Tree, data: &mut Data, b: usize) {
+    let p = t.parent[b];
+    let (s, c) = data.bf.sc[b];
+    let e = &data.bf.e[b];
+    let (fb, mb) = (data.bf.force[b], data.bf.moment[b]);
+    data.bf.tau[b] = along_axis::<K>(&t.axis_local[b], mb);
+    let fp = to_parent::<K>(e, s, c, fb);
+    let mp = to_parent::<K>(e, s, c, mb);
+    let d = arr(&t.origin_pos[b]);
+    data.bf.force[p] = add(data.bf.force[p], fp);
+    data.bf.moment[p] = add(add(data.bf.moment[p], mp), cross(d, fp));
 }
 
 /// Joint torque of body `b`'s joint after [`newton_euler`].
 #[inline(always)]
-pub(crate) fn joint_torque(t: &Tree, data: &Data, b: usize) -> f64 {
-    along_axis(t, b, data.bf.moment[b])
+pub(crate) fn joint_torque(data: &Data, b: usize) -> f64 {
+    data.bf.tau[b]
 }
 
 /// The external wrench after [`newton_euler`]: world force (N), moment about the world origin.

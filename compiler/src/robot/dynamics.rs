@@ -114,9 +114,8 @@ pub fn center_of_mass(model: &Model, data: &mut Data, config: &Config) -> Vector
 /// uses, not the world-frame motion fields (those are [`forward_motion`]'s).
 pub fn rnea<'d>(model: &Model, data: &'d mut Data, config: &Config, v: &Velocity, a: &Acceleration) -> &'d Wrenches {
     body_frame::newton_euler(model, data, config, v, a);
-    let t = &model.tree;
     for b in 1..NB {
-        data.wrenches.tau[b - 1] = body_frame::joint_torque(t, data, b);
+        data.wrenches.tau[b - 1] = body_frame::joint_torque(data, b);
     }
     let (force, torque) = body_frame::external(data);
     data.wrenches.external = Wrench { force, torque };

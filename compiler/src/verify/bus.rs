@@ -54,28 +54,45 @@ pub struct CycleSchedule {
 }
 
 impl CycleSchedule {
-    /// The THBIP-II schedule for a robot config:
-    /// - 1 SYNC (1 byte: cycle counter),
-    /// - ⌈joints / 4⌉ setpoint frames (four 16-bit setpoints each, 8 bytes),
-    /// - ⌈joints / 4⌉ feedback frames (four 16-bit positions each, 8 bytes),
+    /// The THBIP-II schedule for a robot config, exactly the frames `runtime/src/protocol.rs` sends:
+    /// - 1 SYNC (6 bytes: u16 cycle counter, u8 master state, u24 bundle sample index),
+    /// - ⌈joints / 4⌉ setpoint frames, 2 bytes per joint in the group (four i16 setpoints in a full
+    ///   frame, the remainder in the last),
+    /// - one feedback frame per CAN node (a frame has one sender): 2 bytes per joint the node drives,
+    ///   plus a SYNC-counter echo byte and a status byte,
     /// - 4 foot force/torque frames (per foot: force xyz, then torque xyz, 3 × 16 bit = 6 bytes),
     /// - 2 IMU frames (angular rate xyz, acceleration xyz, 6 bytes each),
-    /// - and, independent of the cycle, a 1-byte heartbeat from every controller and the master at 10 Hz.
+    /// - and, independent of the cycle, a 1-byte heartbeat at 10 Hz from every controller, the DSP
+    ///   and the master.
     pub fn from_config(config: &RobotConfig) -> CycleSchedule {
         let joints = config.joints.len();
-        let packed = joints.div_ceil(VALUES_PER_FRAME) as u32;
+        let mut nodes: Vec<u8> = config.joints.iter().map(|j| j.can_node).collect();
+        nodes.sort_unstable();
+        nodes.dedup();
+        let full = (joints / VALUES_PER_FRAME) as u32;
+        let rest = (joints % VALUES_PER_FRAME) as u32;
+        let mut per_cycle = vec![CycleFrame { name: "sync", count: 1, dlc: 6 }];
+        if full > 0 {
+            per_cycle.push(CycleFrame { name: "setpoint", count: full, dlc: 8 });
+        }
+        if rest > 0 {
+            per_cycle.push(CycleFrame { name: "setpoint_last", count: 1, dlc: 2 * rest });
+        }
+        // Feedback rows grouped by how many joints a node drives, in ascending order.
+        let joints_of = |node: u8| config.joints.iter().filter(|j| j.can_node == node).count() as u32;
+        let mut per_node: Vec<u32> = nodes.iter().map(|&n| joints_of(n)).collect();
+        per_node.sort_unstable();
+        for group in per_node.chunk_by(|a, b| a == b) {
+            per_cycle.push(CycleFrame { name: "feedback", count: group.len() as u32, dlc: 2 * group[0] + 2 });
+        }
+        per_cycle.push(CycleFrame { name: "foot_ft", count: 4, dlc: 6 });
+        per_cycle.push(CycleFrame { name: "imu", count: 2, dlc: 6 });
         CycleSchedule {
             period: config.control_period,
             bitrate: config.bus.bitrate,
             max_load: config.bus.max_load,
-            per_cycle: vec![
-                CycleFrame { name: "sync", count: 1, dlc: 1 },
-                CycleFrame { name: "setpoint", count: packed, dlc: 8 },
-                CycleFrame { name: "feedback", count: packed, dlc: 8 },
-                CycleFrame { name: "foot_ft", count: 4, dlc: 6 },
-                CycleFrame { name: "imu", count: 2, dlc: 6 },
-            ],
-            periodic: vec![PeriodicFrame { name: "heartbeat", count: joints as u32 + 1, dlc: 1, rate_hz: 10.0 }],
+            per_cycle,
+            periodic: vec![PeriodicFrame { name: "heartbeat", count: nodes.len() as u32 + 2, dlc: 1, rate_hz: 10.0 }],
         }
     }
 
@@ -129,14 +146,51 @@ mod tests {
     }
 
     #[test]
+    fn stuffed_lengths_of_the_scheduled_sizes() {
+        // 47 + 8n + ⌊(34 + 8n − 1)/4⌋ by hand for the DLCs the schedule uses.
+        assert_eq!(frame_bits_worst(1), 47 + 8 + 10); // 65
+        assert_eq!(frame_bits_worst(4), 47 + 32 + 16); // 95
+        assert_eq!(frame_bits_worst(6), 47 + 48 + 20); // 115
+        assert_eq!(frame_bits_worst(8), 47 + 64 + 24); // 135
+    }
+
+    #[test]
     fn thbip2_schedule_fits_200_hz() {
         let text = language::stdlib::file("robots/thbip2/thbip2.toml").expect("stdlib robot config");
         let config = RobotConfig::parse(text, "thbip2.toml").expect("valid config");
         let s = CycleSchedule::from_config(&config);
-        // 65 + 4·135 + 4·135 + 4·115 + 2·115 bits.
-        assert_eq!(s.bits_per_cycle_worst(), 65 + 540 + 540 + 460 + 230);
-        let load = s.load();
-        assert!(load > 0.3 && load < 0.7, "{load}");
-        assert!(s.min_period() < 0.005);
+        // 14 joints on 14 nodes: SYNC (6 B), 3 full setpoint frames + 1 of 2 joints (4 B),
+        // 14 one-joint feedback frames (4 B), 4 F/T + 2 IMU frames (6 B).
+        assert_eq!(s.bits_per_cycle_worst(), 115 + 3 * 135 + 95 + 14 * 95 + 4 * 115 + 2 * 115);
+        assert_eq!(s.bits_per_cycle_worst(), 2635);
+        // Heartbeats: 14 controllers + DSP + master, 65 bits each, 10 Hz.
+        assert_eq!(s.periodic_bits_per_second(), 16.0 * 65.0 * 10.0);
+        // (2635 / 0.005 + 10 400) / 1e6 = 0.5374.
+        assert!((s.load() - 0.5374).abs() < 1e-12, "{}", s.load());
+        // 2635 / (0.7e6 − 10 400) = 3.821 ms.
+        assert!((s.min_period() - 2635.0 / 689_600.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn feedback_is_one_frame_per_node() {
+        let text = language::stdlib::file("robots/thbip2/thbip2.toml").expect("stdlib robot config");
+        let mut config = RobotConfig::parse(text, "thbip2.toml").expect("valid config");
+        // Joint 1 onto the node of joint 0, joints 3 and 4 onto the node of joint 2: 14 → 11 nodes.
+        let n0 = config.joints[0].can_node;
+        let n2 = config.joints[2].can_node;
+        config.joints[1].can_node = n0;
+        for j in 3..5 {
+            config.joints[j].can_node = n2;
+        }
+        let s = CycleSchedule::from_config(&config);
+        let feedback: Vec<(u32, u32)> =
+            s.per_cycle.iter().filter(|f| f.name == "feedback").map(|f| (f.count, f.dlc)).collect();
+        // 9 one-joint nodes (4 B), 1 two-joint node (6 B), 1 three-joint node (8 B).
+        assert_eq!(feedback, vec![(9, 4), (1, 6), (1, 8)]);
+        assert_eq!(s.periodic[0].count, 13);
+        assert_eq!(
+            s.bits_per_cycle_worst(),
+            115 + 3 * 135 + 95 + 9 * 95 + 115 + 135 + 6 * 115
+        );
     }
 }

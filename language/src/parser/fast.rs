@@ -1,12 +1,13 @@
-//! A fast path for the commonest statement lines, `KEYWORD [SIDE] NUMBER [UNIT]`:
-//! `walk 0.32 m`, `turn left 30 deg  # …`, `stand 500 ms`, `sidestep right 5 cm`, `climb stairs up 3`.
+//! A fast path for the commonest statement lines, `KEYWORD [SIDE] NUMBER [UNIT] … [with NAME QUANTITY, …]`:
+//! `walk 0.32 m`, `turn left 30 deg  # …`, `stand 500 ms`, `sidestep right 5 cm`, `climb stairs up 3`,
+//! `walk 1 m backward with cycle 2 s`, `kick right strength 80 % toward 0 deg`.
 //!
 //! The pest grammar stays the parser of record: this recogniser accepts only lines whose parse by
 //! the grammar is obvious, builds exactly the tree the pest path builds (same spans, same text), and
 //! declines (returns `None`) on anything else, which then goes to pest. The parser tests run both
 //! paths over every example, golden input and fuzz seed and require identical trees.
 
-use crate::ast::{Ident, Side, Stmt, StmtKind, Value};
+use crate::ast::{Ident, Param, Side, Stmt, StmtKind, Value, WalkDir};
 use crate::source::{FileId, Span};
 
 /// The units the grammar's `unit` rule lists by name (any other word goes to pest).
@@ -19,7 +20,27 @@ pub(super) fn stmt(id: FileId, text: &str, pos: usize) -> Option<(Stmt, usize)> 
     let kw = c.word();
     let kind = match kw {
         "stand" => StmtKind::Stand { duration: c.spaced_quantity(id, text)? },
-        "walk" => StmtKind::Walk { distance: c.spaced_quantity(id, text)?, dir: None },
+        "walk" => {
+            let distance = c.spaced_quantity(id, text)?;
+            let save = c.i;
+            let dir = if c.spaces().is_some() {
+                let start = c.i;
+                let dir = match c.word() {
+                    "forward" => Some(WalkDir::Forward),
+                    "backward" => Some(WalkDir::Backward),
+                    "left" => Some(WalkDir::Left),
+                    "right" => Some(WalkDir::Right),
+                    _ => None,
+                };
+                dir.map(|d| (d, Span::new(id, start, c.i)))
+            } else {
+                None
+            };
+            if dir.is_none() {
+                c.i = save;
+            }
+            StmtKind::Walk { distance, dir }
+        }
         "turn" => {
             c.spaces()?;
             let save = c.i;
@@ -49,11 +70,30 @@ pub(super) fn stmt(id: FileId, text: &str, pos: usize) -> Option<(Stmt, usize)> 
             };
             StmtKind::Stairs { up, count: c.spaced_quantity(id, text)? }
         }
+        "kick" => {
+            c.spaces()?;
+            let foot = c.side(id)?;
+            c.spaces()?;
+            let strength = match c.word() {
+                "strength" => {
+                    let v = c.spaced_quantity(id, text)?;
+                    c.spaces()?;
+                    if c.word() != "toward" {
+                        return None;
+                    }
+                    Some(v)
+                }
+                "toward" => None,
+                _ => return None,
+            };
+            StmtKind::Kick { foot, strength, toward: c.spaced_quantity(id, text)? }
+        }
         _ => return None,
     };
+    let with = c.with_clause(id, text)?;
     let end = c.i;
     let consumed = c.line_end()?;
-    Some((Stmt { kind, with: Vec::new(), span: Span::new(id, pos, end) }, consumed))
+    Some((Stmt { kind, with, span: Span::new(id, pos, end) }, consumed))
 }
 
 struct Cursor<'b> {
@@ -67,7 +107,7 @@ fn is_ident(b: u8) -> bool {
 
 /// Bytes that may follow a token on a fast-path line: whitespace, a comment, or a line's end.
 fn ends_token(b: Option<&u8>) -> bool {
-    matches!(b, None | Some(b' ' | b'\t' | b'\r' | b'\n' | b'#' | b';' | b'}'))
+    matches!(b, None | Some(b' ' | b'\t' | b'\r' | b'\n' | b'#' | b';' | b'}' | b','))
 }
 
 impl<'b> Cursor<'b> {
@@ -145,6 +185,41 @@ impl<'b> Cursor<'b> {
         };
         let end = self.i;
         Some(Value::Quantity { number, text: num_text.to_string(), unit, span: Span::new(id, start, end) })
+    }
+
+    /// An optional ` with NAME QUANTITY (, NAME QUANTITY)*`; `None` if it starts but is not of that form.
+    fn with_clause(&mut self, id: FileId, text: &str) -> Option<Vec<Param>> {
+        let save = self.i;
+        if self.spaces().is_none() || self.word() != "with" {
+            self.i = save;
+            return Some(Vec::new());
+        }
+        let mut params = Vec::new();
+        loop {
+            self.spaces()?;
+            let start = self.i;
+            if !self.peek().is_some_and(|&b| b.is_ascii_alphabetic() || b == b'_') {
+                return None;
+            }
+            let name = self.word();
+            let name = Ident { name: name.to_string(), span: Span::new(id, start, self.i) };
+            let value = self.spaced_quantity(id, text)?;
+            params.push(Param { name, value, span: Span::new(id, start, self.i) });
+            let after = self.i;
+            while matches!(self.peek(), Some(b' ' | b'\t')) {
+                self.i += 1;
+            }
+            if self.peek() == Some(&b',') {
+                self.i += 1;
+                // `spaces` above needs one; a comma may be followed directly by the next name.
+                if !matches!(self.peek(), Some(b' ' | b'\t')) {
+                    return None;
+                }
+            } else {
+                self.i = after;
+                return Some(params);
+            }
+        }
     }
 
     fn digits(&mut self) -> Option<()> {
