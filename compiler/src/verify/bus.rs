@@ -188,9 +188,6 @@ mod tests {
         // 9 one-joint nodes (4 B), 1 two-joint node (6 B), 1 three-joint node (8 B).
         assert_eq!(feedback, vec![(9, 4), (1, 6), (1, 8)]);
         assert_eq!(s.periodic[0].count, 13);
-        assert_eq!(
-            s.bits_per_cycle_worst(),
-            115 + 3 * 135 + 95 + 9 * 95 + 115 + 135 + 6 * 115
-        );
+        assert_eq!(s.bits_per_cycle_worst(), 115 + 3 * 135 + 95 + 9 * 95 + 115 + 135 + 6 * 115);
     }
 }
