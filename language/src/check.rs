@@ -768,10 +768,16 @@ impl<'a> Checker<'a> {
 
     /// Range check (skipped for symbolic values): `ok(x)` must hold.
     fn range(&mut self, val: &Val, span: Span, ok: impl Fn(f64) -> bool, what: &str) -> bool {
+        self.range_lazy(val, span, ok, || what.to_string())
+    }
+
+    /// [`Self::range`] with the message built only when the value is out of range (hot paths).
+    fn range_lazy(&mut self, val: &Val, span: Span, ok: impl Fn(f64) -> bool, what: impl FnOnce() -> String) -> bool {
         let Some(x) = val.num() else { return true };
         if ok(x) {
             return true;
         }
+        let what = what();
         let snippet = self.db.snippet(span).to_string();
         self.diags.push(Diagnostic::error("E0204", format!("{what}, found `{snippet}`"), span, "out of range"));
         false
@@ -925,11 +931,11 @@ impl<'a> Checker<'a> {
             let (v, s) = values.get(k)?;
             match v {
                 Val::Frac(f) => {
-                    if this.range(
+                    if this.range_lazy(
                         v,
                         *s,
                         |x| x > 0.0 && x < 1.0,
-                        &format!("{} must be more than 0 % and less than 100 % of the cycle", k.replace('_', " ")),
+                        || format!("{} must be more than 0 % and less than 100 % of the cycle", k.replace('_', " ")),
                     ) {
                         Some(f * cycle)
                     } else {
@@ -937,7 +943,12 @@ impl<'a> Checker<'a> {
                     }
                 }
                 Val::Num(t) => {
-                    if this.range(v, *s, |x| x > 0.0, &format!("{} must be longer than 0 s", k.replace('_', " "))) {
+                    if this.range_lazy(
+                        v,
+                        *s,
+                        |x| x > 0.0,
+                        || format!("{} must be longer than 0 s", k.replace('_', " ")),
+                    ) {
                         Some(*t)
                     } else {
                         None

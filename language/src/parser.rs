@@ -1158,6 +1158,32 @@ mod fast_path_tests {
             "kick toward 0 deg",
             "kick left strength toward 0 deg",
             "kick left toward 0 deg strength 80 %",
+            "navigate to (2.00 m, 2.00 m)",
+            "navigate to (2.00 m,2.00 m)facing 90 deg",
+            "navigate to ( 2 m , 2 m ) facing 90 deg planner rrt",
+            "navigate to (2 m, 2 m) facing 90 deg planner astar deadline 200 ms with cycle 2 s",
+            "navigate to (2 m, 2 m) deadline 200 ms planner auto # c",
+            "navigate to (2 m, 2 m) planner 3",
+            "navigate to (2 m, 2 m) planner a* deadline 1 s",
+            "navigate to (2 m, 2 m) planner",
+            "navigate to (2 m, 2 m) deadline",
+            "navigate to (2 m, 2 m) facing",
+            "navigate to (2 m, 2 m) facing north",
+            "navigate to (2 m, 2 m, 3 m)",
+            "navigate to (2 m)",
+            "navigate to (2 m, 2 m",
+            "navigate to 2 m",
+            "navigate to home",
+            "navigate (2 m, 2 m)",
+            "navigate to(2 m, 2 m)",
+            "navigate to (2 m, 2 m)facing 9 deg",
+            "navigate to (2 m, 2 m) planner astar planner rrt",
+            "navigate to ((2 m, 2 m), 1 m)",
+            "navigate to (2 m, 2 m) facing 90 deg planner astar deadline 200 ms;stand 1 s",
+            "navigate to (2 m, 2 m) planner with cycle 2 s",
+            "navigate to (2 m, 2 m) planner with with cycle 2 s",
+            "walk 1 m)",
+            "walk (1 m, 2 m)",
         ];
         for line in lines {
             both(&format!("mission m {{\n  {line}\n}}\n"));
@@ -1178,7 +1204,12 @@ mod fast_path_tests {
         {
             assert!(fast::stmt(FileId(0), line, 0).is_some(), "{line}");
         }
-        for line in ["walk 1 m with step_length 0.12 m, cycle 2 s", "walk 1 m backward", "kick left toward 0 deg"] {
+        for line in [
+            "walk 1 m with step_length 0.12 m, cycle 2 s",
+            "walk 1 m backward",
+            "kick left toward 0 deg",
+            "navigate to (2.00 m, 2.00 m) facing 90 deg planner astar deadline 200 ms",
+        ] {
             assert!(fast::stmt(FileId(0), line, 0).is_some(), "{line}");
         }
         for line in

@@ -1,13 +1,14 @@
 //! A fast path for the commonest statement lines, `KEYWORD [SIDE] NUMBER [UNIT] … [with NAME QUANTITY, …]`:
 //! `walk 0.32 m`, `turn left 30 deg  # …`, `stand 500 ms`, `sidestep right 5 cm`, `climb stairs up 3`,
-//! `walk 1 m backward with cycle 2 s`, `kick right strength 80 % toward 0 deg`.
+//! `walk 1 m backward with cycle 2 s`, `kick right strength 80 % toward 0 deg`,
+//! `navigate to (2 m, 2 m) facing 90 deg planner astar deadline 200 ms`.
 //!
 //! The pest grammar stays the parser of record: this recogniser accepts only lines whose parse by
 //! the grammar is obvious, builds exactly the tree the pest path builds (same spans, same text), and
 //! declines (returns `None`) on anything else, which then goes to pest. The parser tests run both
 //! paths over every example, golden input and fuzz seed and require identical trees.
 
-use crate::ast::{Ident, Param, Side, Stmt, StmtKind, Value, WalkDir};
+use crate::ast::{Ident, NavOpt, Param, Side, Stmt, StmtKind, Value, WalkDir};
 use crate::source::{FileId, Span};
 
 /// The units the grammar's `unit` rule lists by name (any other word goes to pest).
@@ -88,6 +89,46 @@ pub(super) fn stmt(id: FileId, text: &str, pos: usize) -> Option<(Stmt, usize)> 
             };
             StmtKind::Kick { foot, strength, toward: c.spaced_quantity(id, text)? }
         }
+        "navigate" => {
+            c.spaces()?;
+            if c.word() != "to" {
+                return None;
+            }
+            c.spaces()?;
+            let goal = c.pose(id, text)?;
+            let mut opts = Vec::new();
+            loop {
+                let save = c.i;
+                if c.spaces().is_none() {
+                    break;
+                }
+                let start = c.i;
+                match c.word() {
+                    "planner" => {
+                        c.spaces()?;
+                        let nstart = c.i;
+                        if !c.peek().is_some_and(|&b| b.is_ascii_alphabetic() || b == b'_') {
+                            return None;
+                        }
+                        let name = c.word();
+                        if !ends_token(c.peek()) {
+                            return None;
+                        }
+                        let name = Ident { name: name.to_string(), span: Span::new(id, nstart, c.i) };
+                        opts.push((NavOpt::Planner(name), Span::new(id, start, c.i)));
+                    }
+                    "deadline" => {
+                        let v = c.spaced_quantity(id, text)?;
+                        opts.push((NavOpt::Deadline(v), Span::new(id, start, c.i)));
+                    }
+                    _ => {
+                        c.i = save;
+                        break;
+                    }
+                }
+            }
+            StmtKind::Navigate { goal, opts }
+        }
         _ => return None,
     };
     let with = c.with_clause(id, text)?;
@@ -107,7 +148,7 @@ fn is_ident(b: u8) -> bool {
 
 /// Bytes that may follow a token on a fast-path line: whitespace, a comment, or a line's end.
 fn ends_token(b: Option<&u8>) -> bool {
-    matches!(b, None | Some(b' ' | b'\t' | b'\r' | b'\n' | b'#' | b';' | b'}' | b','))
+    matches!(b, None | Some(b' ' | b'\t' | b'\r' | b'\n' | b'#' | b';' | b'}' | b',' | b')'))
 }
 
 impl<'b> Cursor<'b> {
@@ -220,6 +261,44 @@ impl<'b> Cursor<'b> {
                 return Some(params);
             }
         }
+    }
+
+    /// Spaces or tabs, possibly none.
+    fn blanks(&mut self) {
+        while matches!(self.peek(), Some(b' ' | b'\t')) {
+            self.i += 1;
+        }
+    }
+
+    /// `(QUANTITY, QUANTITY)` with an optional ` facing QUANTITY`.
+    fn pose(&mut self, id: FileId, text: &str) -> Option<Value> {
+        let start = self.i;
+        if self.peek() != Some(&b'(') {
+            return None;
+        }
+        self.i += 1;
+        self.blanks();
+        let x = self.quantity(id, text)?;
+        self.blanks();
+        if self.peek() != Some(&b',') {
+            return None;
+        }
+        self.i += 1;
+        self.blanks();
+        let y = self.quantity(id, text)?;
+        self.blanks();
+        if self.peek() != Some(&b')') {
+            return None;
+        }
+        self.i += 1;
+        let save = self.i;
+        let facing = if self.spaces().is_some() && self.word() == "facing" {
+            Some(Box::new(self.spaced_quantity(id, text)?))
+        } else {
+            self.i = save;
+            None
+        };
+        Some(Value::Pose { x: Box::new(x), y: Box::new(y), facing, span: Span::new(id, start, self.i) })
     }
 
     fn digits(&mut self) -> Option<()> {
