@@ -1035,10 +1035,7 @@ impl<'a> Checker<'a> {
 
     fn set_gait(&mut self, state: &mut GaitState) {
         state.current = match &state.preset {
-            Some(p) => {
-                let p = p.clone();
-                self.build_gait(&p, &state.overrides)
-            }
+            Some(p) => self.build_gait(p, &state.overrides),
             None => None,
         };
     }
@@ -1906,8 +1903,8 @@ impl<'a> Checker<'a> {
             let ov = self.overrides(&s.with, env);
             let mut all = state.overrides.clone();
             all.extend(ov);
-            match state.preset.clone() {
-                Some(p) => self.build_gait(&p, &all),
+            match &state.preset {
+                Some(p) => self.build_gait(p, &all),
                 None => None,
             }
         };
