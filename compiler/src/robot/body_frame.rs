@@ -249,3 +249,71 @@ pub(crate) fn external(data: &Data) -> (Vector3<f64>, Vector3<f64>) {
     let m = r0 * vec(data.bf.moment[0]) + data.pos[0].cross(&f);
     (f, m)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::super::kinematics::{Acceleration, Config, Data, Velocity, forward_motion};
+    use super::super::model::{Model, NB, NQ};
+    use super::super::rnea;
+    use nalgebra::{Isometry3, Vector3};
+
+    /// THBIP-II, and a variant whose right arm has a tilted joint origin, a skew axis (the general
+    /// joint path) and a non-diagonal inertia.
+    fn models() -> [Model; 2] {
+        let urdf = language::stdlib::file("robots/thbip2/thbip2.urdf").expect("stdlib URDF");
+        let toml = language::stdlib::file("robots/thbip2/thbip2.toml").expect("stdlib TOML");
+        let skew = urdf
+            .replace(
+                "<origin xyz=\"0 -0.095 0.125\" rpy=\"0 0 0\"/>\n    <axis xyz=\"0 1 0\"/>",
+                "<origin xyz=\"0.01 -0.095 0.125\" rpy=\"0.3 -0.2 0.4\"/>\n    <axis xyz=\"0 0.6 0.8\"/>",
+            )
+            .replace(
+                "ixx=\"4.627865e-03\" ixy=\"0\" ixz=\"0\" iyy=\"4.534806e-03\" iyz=\"0\"",
+                "ixx=\"4.627865e-03\" ixy=\"1e-4\" ixz=\"-2e-4\" iyy=\"4.534806e-03\" iyz=\"3e-4\"",
+            );
+        assert_ne!(skew, urdf, "the variant differs");
+        let general = Model::from_strs(&skew, toml).expect("variant loads");
+        assert!(general.tree.kind[NQ] == 0 && !general.tree.diagonal.iter().all(|d| *d));
+        [Model::thbip2().expect("THBIP-II"), general]
+    }
+
+    #[test]
+    fn body_frame_recursion_equals_the_world_frame_one() {
+        for m in models() {
+            let (mut d, mut w) = (Data::new(&m), Data::new(&m));
+            for k in 0..20 {
+                let x = k as f64;
+                let mut cfg = m.standing_config();
+                cfg = Config {
+                    base: Isometry3::new(
+                        Vector3::new(0.1 * x.sin(), -0.2, 0.45),
+                        Vector3::new(0.3 * (1.3 * x).cos(), 0.2 * x.sin(), 1.7 * x),
+                    ),
+                    q: std::array::from_fn(|i| cfg.q[i] + 0.4 * (x + 1.7 * i as f64).sin()),
+                };
+                let v = Velocity {
+                    linear: Vector3::new(0.3, -0.1 * x, 0.2),
+                    angular: Vector3::new(0.5 * x.cos(), -0.4, 0.9),
+                    qd: std::array::from_fn(|i| 2.0 * (0.7 * x + i as f64).cos()),
+                };
+                let a = Acceleration {
+                    linear: Vector3::new(-1.0, 0.5 * x.sin(), 2.0),
+                    angular: Vector3::new(1.5, -0.7 * x.cos(), 0.3),
+                    qdd: std::array::from_fn(|i| 9.0 * (1.1 * x - i as f64).sin()),
+                };
+                let r = *rnea(&m, &mut d, &cfg, &v, &a);
+                forward_motion(&m, &mut w, &cfg, &v, &a);
+                for b in 1..NB {
+                    let tau = w.axis[b].dot(&w.moment[b]);
+                    assert!((r.tau[b - 1] - tau).abs() < 1e-12 * (1.0 + tau.abs()), "joint {}", b - 1);
+                    assert!((d.pos[b] - w.pos[b]).norm() < 1e-15 && (d.axis[b] - w.axis[b]).norm() < 1e-15);
+                    assert!((d.com[b] - w.com[b]).norm() < 1e-15);
+                }
+                let torque = w.moment[0] + w.pos[0].cross(&w.force[0]);
+                assert!((r.external.force - w.force[0]).norm() < 1e-11 * (1.0 + w.force[0].norm()));
+                assert!((r.external.torque - torque).norm() < 1e-11 * (1.0 + torque.norm()));
+                assert!((d.com_total - w.com_total).norm() < 1e-15);
+            }
+        }
+    }
+}

@@ -7,13 +7,16 @@
 //! moment taken about the joint origin; the joint torque is that moment along the joint axis.
 //!
 //! # Correspondence to the paper
-//! - (14) `F^{p→b} = m_b (a_b − g) + Σ_children F^{b→c}` — `data.force[b]`, the children's
-//!   forces entering with the sign of (16) `F^{b→c} = −F^{c→b}`.
+//! - (14) `F^{p→b} = m_b (a_b − g) + Σ_children F^{b→c}`, the children's forces entering with
+//!   the sign of (16) `F^{b→c} = −F^{c→b}`.
 //! - (15) the moment balance about the joint origin (rather than the paper's frame-0 origin):
-//!   `M^{p→b} = J α + ω × J ω + r_c × m (a_c − g) + Σ_c (M^{b→c} + d_c × F^{b→c})` —
-//!   `data.moment[b]`; (17) is the same sign rule for moments.
+//!   `M^{p→b} = J α + ω × J ω + r_c × m (a_c − g) + Σ_c (M^{b→c} + d_c × F^{b→c})`; (17) is the
+//!   same sign rule for moments. [`forward_motion`] evaluates (14)/(15) in the world frame into
+//!   `data.force`/`data.moment`; [`rnea`] evaluates the same equations with every vector in its
+//!   body's coordinates (`super::body_frame`; cheaper: constant inertias and offsets, plane
+//!   rotations between frames) and returns the torques and the external wrench.
 //! - (18)/(19) the ground reaction: here the recursion ends at the free-floating pelvis, whose
-//!   required external wrench `data.force[0]`, `data.moment[0]` is exactly the total reaction the
+//!   required external wrench (the pelvis's `force`/`moment`) is exactly the total reaction the
 //!   ground must supply ([`Wrenches::external`]). [`support_wrenches`] then moves it to the feet
 //!   and recomputes the leg torques, which is the paper's single/double-support formulation.
 //!

@@ -209,14 +209,27 @@ pub fn forward_kinematics(model: &Model, data: &mut Data, config: &Config) {
     data.com_total = mc / model.total_mass;
 }
 
-/// Positions, velocities and accelerations of every body (eqs. 1–13), and the per-body
-/// Newton–Euler terms `f = m (a_c − g)` and `n = J α + ω × J ω` used by the dynamics.
+/// Positions, velocities and accelerations of every body (eqs. 1–13), the per-body
+/// Newton–Euler terms `f = m (a_c − g)` and `n = J α + ω × J ω`, and the world-frame joint
+/// wrenches `force`/`moment` (eqs. 14–17): the whole recursion in the world frame, filling every
+/// field of [`Data`]. (`rnea` computes the same wrenches in body coordinates, faster.)
 pub fn forward_motion(model: &Model, data: &mut Data, config: &Config, v: &Velocity, a: &Acceleration) {
     forward_pass::<true>(model, data, config, v, a);
+    let t = &model.tree;
+    for b in 0..NB {
+        data.force[b] = data.f[b];
+        data.moment[b] = data.n[b] + (data.com[b] - data.pos[b]).cross(&data.f[b]);
+    }
+    for b in (1..NB).rev() {
+        let p = t.parent[b];
+        let (fb, mb) = (data.force[b], data.moment[b]);
+        data.force[p] += fb;
+        data.moment[p] += mb + (data.pos[b] - data.pos[p]).cross(&fb);
+    }
 }
 
-/// The forward recursion. `VEL = false` skips the linear velocities (`vel`, `com_vel`), which
-/// the inverse dynamics does not need (accelerations only use angular velocities).
+/// The world-frame forward recursion. `VEL = false` skips the linear velocities (`vel`,
+/// `com_vel`), which accelerations do not need.
 #[inline(always)]
 pub(crate) fn forward_pass<const VEL: bool>(
     model: &Model,
