@@ -14,8 +14,7 @@ fn stdlib_dbc_matches_the_protocol() {
         std::fs::write(path, &rendered).expect("write DBC");
         return;
     }
-    let on_disk =
-        std::fs::read_to_string(path).expect("stdlib/robots/thbip2/thbip2.dbc exists (bless with BLESS=1)");
+    let on_disk = std::fs::read_to_string(path).expect("stdlib/robots/thbip2/thbip2.dbc exists (bless with BLESS=1)");
     assert!(on_disk == rendered, "thbip2.dbc is out of date with runtime/src/protocol.rs: rerun with BLESS=1");
     // Every frame of the control cycle is described.
     for f in runtime::protocol::cycle_schedule(&layout) {
