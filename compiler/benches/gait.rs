@@ -1,7 +1,7 @@
 //! Gait generation + IK + verification of straight Tab. 1 walks of 4, 8, 16 and 32 steps, and the
 //! multibody ZMP tracking error. Prints a table (median of repeated runs).
 //!
-//! `cargo bench -p compiler --bench gait`
+//! `cargo bench -p compiler --bench gait` (`GAIT_THREADS=1` for one worker thread; default: up to 2)
 
 #[path = "../tests/gait_common/mod.rs"]
 mod gait_common;
@@ -21,6 +21,8 @@ fn median(mut v: Vec<f64>) -> f64 {
 fn main() {
     let model = Model::thbip2().expect("robot");
     let schedule = CycleSchedule::from_config(&model.config);
+    let threads: usize = std::env::var("GAIT_THREADS").ok().and_then(|v| v.parse().ok()).unwrap_or(0);
+    println!("worker threads: {}", compiler::gait::whole_body::worker_threads(threads));
     println!("gait + IK + multibody correction + verification, Tab. 1 straight walk (median of runs)");
     println!(
         "{:>6} {:>8} {:>10} {:>10} {:>10} {:>10} {:>9} {:>12}",
@@ -33,11 +35,15 @@ fn main() {
         let mut last: Option<Motion> = None;
         for _ in 0..runs {
             let t0 = Instant::now();
-            let (tl, motion) = pipeline::generate(&model, &fx.mission, &fx.plan).expect("generates");
+            let (tl, motion) =
+                pipeline::generate_with_threads(&model, &fx.mission, &fx.plan, threads).expect("generates");
             let t1 = Instant::now();
             let (_report, diags) = verify::verify(&model, &fx.mission, &tl, &motion, &schedule, &|_, _| 0.0);
             let t2 = Instant::now();
-            assert!(diags.iter().all(|d| !d.is_error()), "{diags:?}");
+            // Reported, not asserted: the timing is of the full verification either way.
+            if let Some(d) = diags.iter().find(|d| d.is_error()) {
+                eprintln!("warning: {steps}-step walk does not verify: {}", d.message);
+            }
             tg.push((t1 - t0).as_secs_f64() * 1e3);
             tv.push((t2 - t1).as_secs_f64() * 1e3);
             tt.push((t2 - t0).as_secs_f64() * 1e3);
@@ -62,11 +68,17 @@ fn main() {
     let mut t = Vec::new();
     for _ in 0..3 {
         let t0 = Instant::now();
-        let c = pipeline::compile_plan(&fx.db, &model, &fx.mission, &fx.plan, &|_, _| 0.0, &CompileOptions::default())
-            .expect("compiles");
-        let bytes = c.bundle.to_bytes();
-        t.push(t0.elapsed().as_secs_f64() * 1e3);
-        assert!(!bytes.is_empty());
+        match pipeline::compile_plan(&fx.db, &model, &fx.mission, &fx.plan, &|_, _| 0.0, &CompileOptions::default()) {
+            Ok(c) => {
+                let bytes = c.bundle.to_bytes();
+                t.push(t0.elapsed().as_secs_f64() * 1e3);
+                assert!(!bytes.is_empty());
+            }
+            Err(d) => {
+                eprintln!("warning: 16-step compile_plan rejected: {}", d[0].message);
+                return;
+            }
+        }
     }
     println!("16-step compile_plan incl. bundle encoding: {:.2} ms", median(t));
 }

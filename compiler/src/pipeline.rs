@@ -87,6 +87,17 @@ fn statement_span(mission: &Mission, st: usize) -> Span {
 
 /// Timeline and whole-body motion (no verification).
 pub fn generate(model: &Model, mission: &Mission, plan: &MotionPlan) -> Result<(Timeline, Motion), Vec<Diagnostic>> {
+    generate_with_threads(model, mission, plan, 0)
+}
+
+/// [`generate`] on `threads` worker threads (0: the machine's parallelism, at most 2); the result
+/// is the same for every thread count.
+pub fn generate_with_threads(
+    model: &Model,
+    mission: &Mission,
+    plan: &MotionPlan,
+    threads: usize,
+) -> Result<(Timeline, Motion), Vec<Diagnostic>> {
     let gaits: Vec<&Gait> = if mission.statements.is_empty() {
         vec![&mission.gait]
     } else {
@@ -108,7 +119,7 @@ pub fn generate(model: &Model, mission: &Mission, plan: &MotionPlan) -> Result<(
         let st = tl.phases[tl.phase_at(k as f64 * dt)].statement;
         gaits.get(st).or(gaits.first()).is_none_or(|g| g.arm_swing)
     };
-    let motion = whole_body::generate(model, &tl, &WholeBodyOptions { arm_swing: &arm }).map_err(|f| {
+    let motion = whole_body::generate(model, &tl, &WholeBodyOptions { arm_swing: &arm, threads }).map_err(|f| {
         let st = tl.phases[tl.phase_at(f.sample as f64 * dt)].statement;
         let mut d = Diagnostic::error(
             codes::IK_UNREACHABLE,

@@ -15,6 +15,7 @@
 use super::preview::{AxisTrajectory, PreviewGains, track};
 use super::spline::Pva;
 use super::timeline::{FootState, Timeline, unwrap_near};
+use crate::robot::dynamics::{ContactError, SupportDynamics};
 use crate::robot::{self, Acceleration, Config, Data, Foot, Model, NQ, Velocity};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 
@@ -45,6 +46,11 @@ pub struct Motion {
     pub feet: Vec<[FootState; 2]>,
     /// Max |multibody − reference| after each correction pass (m), first entry: no correction.
     pub tracking_history: Vec<f64>,
+    /// Per sample, the full Newton–Euler joint torques and contact wrenches of this motion
+    /// ([`robot::support_wrenches`] after [`robot::rnea`]), from the same pass as `zmp`, so the
+    /// verifier does not recompute them. Whoever edits `q`, `qd` or `qdd` must clear it (the
+    /// verifier then recomputes every sample).
+    pub dynamics: Vec<Result<SupportDynamics, ContactError>>,
 }
 
 impl Motion {
@@ -89,6 +95,58 @@ pub struct IkFailure {
 pub struct WholeBodyOptions<'a> {
     /// Arm swing on/off per sample's statement.
     pub arm_swing: &'a dyn Fn(usize) -> bool,
+    /// Worker threads for the per-sample IK and dynamics (contiguous chunks of samples, merged in
+    /// order: the result does not depend on it). 0: the machine's parallelism, at most 2.
+    pub threads: usize,
+}
+
+/// Threads to use for `requested` (0: available parallelism, capped at 2).
+pub fn worker_threads(requested: usize) -> usize {
+    if requested > 0 { requested } else { std::thread::available_parallelism().map_or(1, |p| p.get().min(2)) }
+}
+
+/// Fills `out[k] = f(k, data)` for every sample, on `threads` threads over contiguous chunks,
+/// each with its own [`Data`]. Samples are independent, so the output is the same for any thread
+/// count; an error is the one of the first failing sample.
+fn par_fill<T: Send, E: Send>(
+    model: &Model,
+    out: &mut [T],
+    threads: usize,
+    f: &(dyn Fn(usize, &mut Data) -> Result<T, E> + Sync),
+) -> Result<(), E> {
+    let run = |start: usize, out: &mut [T]| -> Result<(), E> {
+        let mut data = Data::new(model);
+        for (i, o) in out.iter_mut().enumerate() {
+            *o = f(start + i, &mut data)?;
+        }
+        Ok(())
+    };
+    if threads <= 1 || out.len() < 64 {
+        return run(0, out);
+    }
+    let chunk = out.len().div_ceil(threads);
+    std::thread::scope(|scope| {
+        let run = &run;
+        let handles: Vec<_> =
+            out.chunks_mut(chunk).enumerate().map(|(c, o)| scope.spawn(move || run(c * chunk, o))).collect();
+        // Joined in chunk order: the first error is that of the earliest sample.
+        let mut result = Ok(());
+        for h in handles {
+            let r = h.join().unwrap_or_else(|p| std::panic::resume_unwind(p));
+            if result.is_ok() {
+                result = r;
+            }
+        }
+        result
+    })
+}
+
+/// One sample's full Newton–Euler results.
+#[derive(Clone, Copy)]
+struct SampleDynamics {
+    zmp: [f64; 2],
+    com: Vector3<f64>,
+    support: Result<SupportDynamics, ContactError>,
 }
 
 /// Central differences with the ends clamped (`x_{-1} = x_0`, `x_n = x_{n-1}`):
@@ -154,8 +212,24 @@ pub fn generate(model: &Model, tl: &Timeline, options: &WholeBodyOptions) -> Res
         zmp_ref: rx.iter().zip(&ry).map(|(&x, &y)| [x, y]).collect(),
         feet: (0..n).map(|k| tl.feet(tl.time(k))).collect(),
         tracking_history: Vec::new(),
+        dynamics: Vec::new(),
     };
     // Pelvis yaw: mean of the feet's yaws, unwrapped along the motion.
+    let threads = worker_threads(options.threads);
+    // Per-sample constants hoisted out of the passes.
+    let arms: Vec<bool> = (0..n).map(|k| (options.arm_swing)(k)).collect();
+    // Support of each sample, as the verifier takes it (the phase at `k · dt`).
+    let supports: Vec<crate::bundle::Support> = (0..n).map(|k| tl.phases[tl.phase_at(k as f64 * dt)].support).collect();
+    // Per-pass outputs, reused across passes.
+    let mut pose_out: Vec<(Isometry3<f64>, [f64; NQ])> = vec![(Isometry3::identity(), [0.0; NQ]); n];
+    let mut dyn_out = vec![
+        SampleDynamics {
+            zmp: [0.0; 2],
+            com: Vector3::zeros(),
+            support: Err(ContactError::NoVerticalLoad { fz: 0.0 })
+        };
+        n
+    ];
     let mut yaw = Vec::with_capacity(n);
     let mut prev = 0.0;
     for (k, f) in m.feet.iter().enumerate() {
@@ -176,21 +250,22 @@ pub fn generate(model: &Model, tl: &Timeline, options: &WholeBodyOptions) -> Res
     // The best motion so far (restored if a pass makes things worse, instead of regenerating it).
     let mut snapshot: Option<Motion> = None;
     for pass in 0..=MAX_CORRECTIONS {
-        m.base.clear();
-        m.q.clear();
-        for k in 0..n {
-            let rot = UnitQuaternion::from_euler_angles(0.0, 0.0, yaw[k]);
+        let feet = &m.feet;
+        let (yaw_r, cx_r, cy_r, arms) = (&yaw, &corr_x, &corr_y, &arms);
+        let (cxp, cyp) = (&cx.pos, &cy.pos);
+        par_fill(model, &mut pose_out, threads, &|k, _data| {
+            let rot = UnitQuaternion::from_euler_angles(0.0, 0.0, yaw_r[k]);
             let off = rot * com_offset;
             // Pelvis at the planned CoM minus the standing offset; the corrections are in ZMP terms and
             // the pelvis moves the CoM by only `gain` per metre (the stance leg stays put).
-            let bx = cx.pos[k] - off.x + corr_x[k] / gain;
-            let by = cy.pos[k] - off.y + corr_y[k] / gain;
+            let bx = cxp[k] - off.x + cx_r[k] / gain;
+            let by = cyp[k] - off.y + cy_r[k] / gain;
             let bz = pelvis0.z + ground[k].p - crouch_depth * crouch[k].p;
             let base = Isometry3::from_parts(Translation3::new(bx, by, bz), rot);
-            let q = whole_body_ik(model, &base, &m.feet[k], (options.arm_swing)(k)).map_err(|(foot, message)| {
+            let q = whole_body_ik(model, &base, &feet[k], arms[k]).map_err(|(foot, message)| {
                 let leg = model.leg(foot);
                 let hip = base * nalgebra::Point3::from(leg.hip);
-                let a = m.feet[k][foot_slot(foot)].ankle;
+                let a = feet[k][foot_slot(foot)].ankle;
                 IkFailure {
                     sample: k,
                     foot,
@@ -199,16 +274,35 @@ pub fn generate(model: &Model, tl: &Timeline, options: &WholeBodyOptions) -> Res
                     reach: leg.thigh + leg.shank,
                 }
             })?;
-            m.base.push(base);
-            m.q.push(q);
-        }
+            Ok((base, q))
+        })?;
+        m.base.clear();
+        m.q.clear();
+        m.base.extend(pose_out.iter().map(|p| p.0));
+        m.q.extend(pose_out.iter().map(|p| p.1));
         differentiate(&mut m);
         let mut worst: f64 = 0.0;
+        let mm = &m;
+        par_fill(model, &mut dyn_out, threads, &|k, data| -> Result<_, ()> {
+            let cfg = mm.config(k);
+            robot::rnea(model, data, &cfg, &mm.velocity(k), &mm.acceleration(k));
+            let surface = support_surface(&mm.feet[k]);
+            let com = data.com_total;
+            // No vertical load cannot happen while walking (|a_z| ≪ g); fall back to the CoM projection.
+            let zmp =
+                robot::zmp_of_wrench(model, &data.wrenches.external, surface).map_or([com.x, com.y], |p| [p.x, p.y]);
+            let support = robot::support_wrenches(model, data, supports[k], surface).copied();
+            Ok(SampleDynamics { zmp, com, support })
+        })
+        .expect("infallible");
+        m.dynamics.clear();
+        for (k, d) in dyn_out.iter().enumerate() {
+            m.zmp[k] = d.zmp;
+            m.com[k] = d.com;
+            m.dynamics.push(d.support);
+        }
         for k in 0..n {
-            let cfg = m.config(k);
-            let (zmp, com) = multibody_zmp(model, &mut data, &cfg, &m.velocity(k), &m.acceleration(k), &m.feet[k]);
-            m.zmp[k] = zmp;
-            m.com[k] = com;
+            let zmp = m.zmp[k];
             ex[k] = m.zmp_ref[k][0] - zmp[0];
             ey[k] = m.zmp_ref[k][1] - zmp[1];
             worst = worst.max(ex[k].hypot(ey[k]));

@@ -173,6 +173,7 @@ pub fn verify(
     let mut torques = Vec::with_capacity(n);
     let mut points: Vec<[f64; 2]> = Vec::with_capacity(8);
     let mut hull: Vec<[f64; 2]> = Vec::with_capacity(8);
+    let reuse = motion.dynamics.len() == n;
     for k in 0..n {
         let t = k as f64 * dt;
         let phase = &tl.phases[tl.phase_at(t)];
@@ -269,10 +270,17 @@ pub fn verify(
             }
         }
         // Torques and contact forces.
-        let cfg = motion.config(k);
-        robot::rnea(model, &mut data, &cfg, &motion.velocity(k), &motion.acceleration(k));
-        let surface = support_surface(feet);
-        match robot::support_wrenches(model, &mut data, phase.support, surface) {
+        // The generator's last pass computed them with this motion's q, qd, qdd; recompute only
+        // when it did not (or when the motion was edited and its dynamics cleared).
+        let sample_dynamics = match motion.dynamics.get(k) {
+            Some(d) if reuse => *d,
+            _ => {
+                let cfg = motion.config(k);
+                robot::rnea(model, &mut data, &cfg, &motion.velocity(k), &motion.acceleration(k));
+                robot::support_wrenches(model, &mut data, phase.support, support_surface(feet)).copied()
+            }
+        };
+        match sample_dynamics {
             Ok(sd) => {
                 let tau = sd.tau;
                 for (j, joint) in model.joints.iter().enumerate() {
