@@ -195,7 +195,8 @@ fn forward_joint<const K: u8>(t: &Tree, data: &mut Data, m: &mut Motion, b: usiz
     let e = &data.bf.e[b];
     let d = arr(&t.origin_pos[b]);
     let (wp, ap) = (m.w[p], m.al[p]);
-    let acc_p = add(add(m.acc[p], cross(ap, d)), cross(wp, cross(wp, d)));
+    // Joints at their parent's origin (hip pitch, ankle roll) skip the transport terms.
+    let acc_p = if t.origin_zero[b] { m.acc[p] } else { add(add(m.acc[p], cross(ap, d)), cross(wp, cross(wp, d))) };
     let wpc = to_child::<K>(e, s, c, wp);
     let apc = to_child::<K>(e, s, c, ap);
     m.acc[b] = to_child::<K>(e, s, c, acc_p);
@@ -232,7 +233,8 @@ fn backward_joint<const K: u8>(t: &Tree, data: &mut Data, b: usize) {
     let mp = to_parent::<K>(e, s, c, mb);
     let d = arr(&t.origin_pos[b]);
     data.bf.force[p] = add(data.bf.force[p], fp);
-    data.bf.moment[p] = add(add(data.bf.moment[p], mp), cross(d, fp));
+    let mp = if t.origin_zero[b] { mp } else { add(mp, cross(d, fp)) };
+    data.bf.moment[p] = add(data.bf.moment[p], mp);
 }
 
 /// Joint torque of body `b`'s joint after [`newton_euler`].

@@ -78,6 +78,8 @@ pub(crate) struct Tree {
     pub axis_parent: [Vector3<f64>; NB],
     /// Joint axis in the joint (child body) frame.
     pub axis_local: [Vector3<f64>; NB],
+    /// The joint origin coincides with the parent's origin.
+    pub origin_zero: [bool; NB],
     pub mass: [f64; NB],
     pub com: [Vector3<f64>; NB],
     pub inertia: [Matrix3<f64>; NB],
@@ -385,6 +387,7 @@ fn hot_tree(bodies: &[Body], joints: &[Joint]) -> Tree {
         k2: [Matrix3::zeros(); NB],
         axis_parent: [Vector3::zeros(); NB],
         axis_local: [Vector3::zeros(); NB],
+        origin_zero: [false; NB],
         mass: [0.0; NB],
         com: [Vector3::zeros(); NB],
         inertia: [Matrix3::zeros(); NB],
@@ -411,6 +414,7 @@ fn hot_tree(bodies: &[Body], joints: &[Joint]) -> Tree {
         t.k2[b] = r0 * k * k;
         t.axis_parent[b] = r0 * j.axis;
         t.axis_local[b] = j.axis;
+        t.origin_zero[b] = t.origin_pos[b] == Vector3::zeros();
         if (r0 - Matrix3::identity()).norm() < 1e-15 {
             for (k, e) in [Vector3::x(), Vector3::y(), Vector3::z()].iter().enumerate() {
                 if (j.axis - e).norm() < 1e-15 {
