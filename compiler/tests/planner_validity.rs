@@ -41,6 +41,30 @@ fn scenario_plans_pass_the_independent_checker() {
     }
 }
 
+/// The last metres need turning and sideways steps (issue 4: "gets within 0.25 m, then cannot
+/// finish"): a narrow passage, a sideways goal and a diagonal goal with a new heading all plan,
+/// end inside the goal region side by side, and pass the checker.
+#[test]
+fn goals_needing_sideways_and_turning_steps_plan() {
+    let empty = || Some(map_decl("empty", [5.0, 5.0], 0.01, vec![]));
+    let cases = [
+        ("narrow", scenario("narrow"), GOAL),
+        ("sideways", empty(), Pose2 { x: 0.5, y: 2.9, yaw: 0.0 }),
+        ("diagonal", empty(), Pose2 { x: 4.5, y: 3.5, yaw: -0.6 }),
+    ];
+    for (name, decl, goal) in cases {
+        let (map, m, out) = plan(decl, START, vec![nav(goal, PlannerChoice::AStar, 2.0)]);
+        assert!(out.diagnostics.is_empty(), "{name}: {:?}", out.diagnostics);
+        let end = check(&map, &m, &out);
+        let mid = ((end[0].x + end[1].x) / 2.0, (end[0].y + end[1].y) / 2.0);
+        assert!((mid.0 - goal.x).hypot(mid.1 - goal.y) <= 0.04 + 1e-9, "{name}: ends at {mid:?}");
+        let yaw_err =
+            (end[0].yaw - goal.yaw + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
+        assert!(yaw_err.abs() <= 0.1 + 1e-9, "{name}: heading {} for {}", end[0].yaw, goal.yaw);
+        assert!((end[0].yaw - end[1].yaw).abs() < 1e-9, "{name}: feet not parallel at the goal");
+    }
+}
+
 #[test]
 fn platform_plan_changes_height_within_step_height() {
     let (map, m, out) = plan(scenario("platforms"), START, vec![nav(GOAL, PlannerChoice::AStar, 0.5)]);

@@ -421,6 +421,14 @@ impl<'a> Graph<'a> {
         true
     }
 
+    /// Whether a goal shot from `id` is worth trying: its stance midpoint within
+    /// [`SHOT_RADIUS`] of the goal.
+    pub fn near_goal_for_shot(&self, id: u32) -> bool {
+        let (f, g) = (self.nodes[id as usize].hold, self.other_foot(id));
+        let (mx, my) = ((f.x + g.x) / 2.0, (f.y + g.y) / 2.0);
+        (mx - self.goal.pose.x).hypot(my - self.goal.pose.y) <= SHOT_RADIUS
+    }
+
     /// The footholds from the root to `id` (roots excluded), each with its swing height.
     pub fn path(&self, id: u32) -> Vec<(Foothold, f64)> {
         let mut out = Vec::new();
@@ -454,6 +462,81 @@ pub fn wrap(a: f64) -> f64 {
         a += std::f64::consts::TAU;
     }
     a
+}
+
+/// Goal shots start from states this close to the goal (m).
+pub const SHOT_RADIUS: f64 = 1.0;
+
+/// How many greedy steps one goal shot may take.
+const SHOT_STEPS: usize = 24;
+
+/// A goal shot (cf. the analytic expansion of hybrid A*): from `id`, repeatedly take the model
+/// successor that brings the placed foot closest to its own goal foothold (position, then
+/// heading at 0.1 m per rad), preferring a goal state, for up to [`SHOT_STEPS`] steps. Every
+/// edge on the way is relaxed exactly as an expansion would (g, parent, OPEN or INCONS), so the
+/// shot only adds real paths of the graph: the ε bound and the costs stay those of ARA*. The
+/// weighted search alone finds the final side-by-side step slowly, because its admissible
+/// per-foot bound cannot see the few turning and sideways steps the last metres need.
+/// Returns the goal state reached and its g.
+#[allow(clippy::too_many_arguments)]
+fn goal_shot(
+    graph: &mut Graph,
+    id: u32,
+    iteration: u32,
+    eps: f64,
+    open: &mut BinaryHeap<Reverse<(u64, u64, u32)>>,
+    incons: &mut Vec<u32>,
+    succ: &mut Vec<(u32, u64)>,
+) -> Option<(u32, u64)> {
+    let targets = goal_targets(graph.model.nominal_width, graph.goal.pose);
+    let mut visited: Vec<u32> = vec![id];
+    let mut cur = id;
+    for _ in 0..SHOT_STEPS {
+        graph.successors(cur, succ);
+        let g_cur = graph.nodes[cur as usize].g;
+        let mut best: Option<(f64, u32, u64)> = None;
+        for &(s, c) in succ.iter() {
+            if visited.contains(&s) {
+                continue;
+            }
+            let n = &graph.nodes[s as usize];
+            let t = targets[if n.hold.foot == Foot::Left { 0 } else { 1 }];
+            let metric = if n.goal {
+                -1.0
+            } else {
+                (n.hold.x - t[0]).hypot(n.hold.y - t[1]) + 0.1 * wrap(n.hold.yaw - graph.goal.pose.yaw).abs()
+            };
+            if best.is_none_or(|(m, _, _)| metric < m) {
+                best = Some((metric, s, c));
+            }
+        }
+        let (_, s, c) = best?;
+        let ng = g_cur.saturating_add(c);
+        let sn = &mut graph.nodes[s as usize];
+        if ng < sn.g {
+            sn.g = ng;
+            sn.parent = cur;
+            if sn.closed_in == iteration {
+                incons.push(s);
+            } else {
+                let h = sn.h;
+                open.push(Reverse((ng.saturating_add((h as f64 * eps).floor() as u64), h, s)));
+            }
+        }
+        if graph.nodes[s as usize].goal {
+            return Some((s, graph.nodes[s as usize].g));
+        }
+        visited.push(s);
+        cur = s;
+    }
+    None
+}
+
+/// The goal ankle positions (left, right) of the goal pose, feet `width` apart.
+fn goal_targets(width: f64, pose: Pose2) -> [[f64; 2]; 2] {
+    let (s, c) = pose.yaw.sin_cos();
+    let h = width / 2.0;
+    [[pose.x - s * h, pose.y + c * h], [pose.x + s * h, pose.y - c * h]]
 }
 
 /// When the search must stop.
@@ -566,6 +649,19 @@ pub fn ara_star(graph: &mut Graph, roots: &[u32], limits: Limits, t0: Instant) -
             {
                 stop = Stop::Stagnated;
                 break 'outer;
+            }
+            if best_goal.is_none() && closest == id && last_progress == graph.expansions && graph.near_goal_for_shot(id)
+            {
+                // A new best state near the goal: try to finish greedily (see `goal_shot`).
+                if let Some((s, g)) = goal_shot(graph, id, iteration, eps, &mut open, &mut incons, &mut succ)
+                    && g < goal_g
+                {
+                    goal_g = g;
+                    best_goal = Some(s);
+                    if first_solution.is_none() {
+                        first_solution = Some((graph.expansions, t0.elapsed().as_secs_f64()));
+                    }
+                }
             }
             graph.successors(id, &mut succ);
             for &(s, c) in &succ {
