@@ -26,3 +26,28 @@ fn threaded_generation_is_identical_to_single_threaded() {
         }
     }
 }
+
+#[test]
+fn verifier_reusing_the_last_pass_dynamics_equals_recomputing_them() {
+    use compiler::verify::{self, bus::CycleSchedule};
+    let fx = straight_walk(4, 0.16, tab1);
+    let model = Model::thbip2().expect("robot");
+    let schedule = CycleSchedule::from_config(&model.config);
+    let (tl, motion) = generate_with_threads(&model, &fx.mission, &fx.plan, 1).expect("generates");
+    assert_eq!(motion.dynamics.len(), motion.len());
+    let mut fresh = motion.clone();
+    fresh.dynamics.clear();
+    let (reused, d1) = verify::verify(&model, &fx.mission, &tl, &motion, &schedule, &|_, _| 0.0);
+    let (recomputed, d2) = verify::verify(&model, &fx.mission, &tl, &fresh, &schedule, &|_, _| 0.0);
+    assert_eq!(format!("{reused:?}"), format!("{recomputed:?}"));
+    assert_eq!(d1, d2);
+    // And the stored torques are those of an independent RNEA + support split of the same sample.
+    let mut data = compiler::robot::Data::new(&model);
+    for k in (0..motion.len()).step_by(97) {
+        compiler::robot::rnea(&model, &mut data, &motion.config(k), &motion.velocity(k), &motion.acceleration(k));
+        let phase = &tl.phases[tl.phase_at(k as f64 * motion.dt)];
+        let surface = compiler::gait::whole_body::support_surface(&motion.feet[k]);
+        let sd = compiler::robot::support_wrenches(&model, &mut data, phase.support, surface).copied();
+        assert_eq!(sd, motion.dynamics[k], "sample {k}");
+    }
+}
