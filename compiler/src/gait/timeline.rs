@@ -293,6 +293,44 @@ fn roll_pitch(advance: f64, mode: SoleMode) -> f64 {
     }
 }
 
+/// How far the trailing foot is behind the stance foot at lift-off in the Tab. 1 walk (m).
+const TAB1_TRAIL: f64 = 0.16;
+
+/// Toe-down sole pitch the swing foot reaches in early swing (rad) when it leaves from its toe:
+/// while the lifted foot is still behind the hip the shank leans forward over it, and a level sole
+/// would ask the ankle for more dorsiflexion than it has (THBIP-II: 1.0 rad) in the walking crouch.
+const SWING_TOE_DOWN: f64 = 0.35;
+
+/// Normalised swing time at which the swing foot reaches its apex height (the apex is held until
+/// 1 − `APEX_START`); the toe-down pitch peaks there.
+const APEX_START: f64 = 0.35;
+
+/// Toe-off sole pitch: the heel-strike pitch, raised when the trailing foot starts further behind
+/// the stance foot than in Tab. 1 (`trail`, m). There a straight leg would need more hip extension
+/// than the joint has (THBIP-II: 0.5 rad); lifting the heel further raises the ankle (toe × sin)
+/// so the knee stays bent and the hip less extended. Capped at 0.30 rad, well inside the ankle's
+/// plantarflexion range (0.8 rad) with the leg tilted back.
+fn toe_off_pitch(advance: f64, trail: f64, mode: SoleMode) -> f64 {
+    let base = roll_pitch(advance, mode);
+    if base > 0.0 && trail > TAB1_TRAIL { (base + 3.0 * (trail - TAB1_TRAIL)).min(0.30) } else { base }
+}
+
+/// Normalised swing time (0..1) at which a rest-to-rest minimum-jerk move has covered the
+/// fraction `f` of its distance (bisection on the monotone quintic).
+fn minimum_jerk_time_at(f: f64) -> f64 {
+    let (mut lo, mut hi) = (0.0_f64, 1.0_f64);
+    for _ in 0..40 {
+        let mid = 0.5 * (lo + hi);
+        let s = mid * mid * mid * (10.0 - 15.0 * mid + 6.0 * mid * mid);
+        if s < f {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
 fn round_to(t: f64, dt: f64) -> f64 {
     (t / dt).round() * dt
 }
@@ -407,9 +445,21 @@ pub fn build(plan: &MotionPlan, gaits: &[&Gait], sole: &SoleGeometry, dt: f64) -
                 let advance = (to.x - from.x) * cy + (to.y - from.y) * sy;
                 let level_step = (to.z - from.z).abs() < 0.01;
                 let pitch = if level_step { roll_pitch(advance, g.sole_mode) } else { 0.0 };
+                let trail = -((from.x - stance.x) * cy + (from.y - stance.y) * sy);
+                // Toe-off also onto or off a platform (the toe pivots on the floor it leaves); heel
+                // strike only on a level step.
+                let toe_off = toe_off_pitch(advance, trail, g.sole_mode);
                 // Toe-off only if this foot's previous heel roll has finished by the DS start;
                 // heel strike only if the next motion is not this same foot stepping again.
-                let toe_pitch = if roll_free[si] <= t + 1e-9 { pitch } else { 0.0 };
+                let toe_pitch = if roll_free[si] <= t + 1e-9 { toe_off } else { 0.0 };
+                // Early-swing toe-down: only for a foot that leaves from its toe (a flat lift-off
+                // pitching down would dig its toe in).
+                // It grows with how far behind the stance foot the swing starts (none from beside it).
+                let swing_toe = if toe_pitch > 0.0 {
+                    toe_pitch.max(SWING_TOE_DOWN * (trail / TAB1_TRAIL).clamp(0.0, 1.0))
+                } else {
+                    0.0
+                };
                 let next_same_foot = matches!(
                     plan.actions.get(ai + 1).map(|a| &a.action),
                     Some(Action::Step { to: n, .. }) if n.foot == swing
@@ -422,9 +472,11 @@ pub fn build(plan: &MotionPlan, gaits: &[&Gait], sole: &SoleGeometry, dt: f64) -
                 let shift = if pitch > 0.0 { 0.01 } else { 0.0 };
                 zmp_knots.push((t_lift, zmp_on(&stance, sole, -shift)));
                 zmp_knots.push((t_land, zmp_on(&stance, sole, shift)));
-                // Ground height: the stance surface, then half-way to the new foothold at touchdown
-                // (stepping up or down, each leg takes half of the rise), the rest in the next DS.
-                ground_knots.push((t_lift, stance.z));
+                // Ground height: half-way between the two feet's surfaces (stepping up or down, each
+                // leg takes half of the rise), held until the trailing foot lifts off: dropping to
+                // the stance surface earlier would fold the trailing leg left on a higher platform
+                // (ankle dorsiflexion) or stretch one left below (hip extension, reach).
+                ground_knots.push((t_lift, (stance.z + from.z) / 2.0));
                 ground_knots.push((t_land, (stance.z + to.z) / 2.0));
                 phases.push(Phase {
                     kind: PhaseKind::DoubleSupport,
@@ -448,17 +500,26 @@ pub fn build(plan: &MotionPlan, gaits: &[&Gait], sole: &SoleGeometry, dt: f64) -
                 let tb = if heel_pitch > 0.0 { t_land + half_ds } else { t_land };
                 let lift_ankle = roll_ankle(&from, sole, toe_pitch);
                 let land_ankle = roll_ankle(to, sole, -heel_pitch);
-                let corner_drop = sole.toe.max(sole.heel) * toe_pitch.max(heel_pitch).sin();
+                let corner_drop = sole.toe.max(sole.heel) * swing_toe.max(heel_pitch).sin();
                 let apex_sole =
                     (from.z.max(to.z) + g.foot_lift).max(obstacle_height + g.foot_lift.min(0.02)) + corner_drop;
                 let apex = apex_sole + sole.ankle_height;
                 let tt = t_land - t_lift;
+                // The sole is level when the swing foot passes the stance foot (under the hip): toe
+                // down while it is behind, where the shank leans forward over a lifted foot and a
+                // level sole would ask the ankle for more dorsiflexion than it has; toe up ahead.
+                let pass = {
+                    let fwd = |p: &Foothold| (p.x - stance.x) * cy + (p.y - stance.y) * sy;
+                    let (a, b) = (fwd(&from), fwd(to));
+                    if b - a > 1e-6 { (-a / (b - a)).clamp(0.0, 1.0) } else { 0.5 }
+                };
+                let level_at = minimum_jerk_time_at(pass).clamp(0.35, 0.65);
                 let path = [
                     Curve::rest_through(&[(t_lift, lift_ankle[0]), (t_land, land_ankle[0])]),
                     Curve::rest_through(&[(t_lift, lift_ankle[1]), (t_land, land_ankle[1])]),
                     Curve::rest_through(&[
                         (t_lift, lift_ankle[2]),
-                        (t_lift + 0.35 * tt, apex),
+                        (t_lift + APEX_START * tt, apex),
                         (t_lift + 0.65 * tt, apex),
                         (t_land, land_ankle[2]),
                     ]),
@@ -473,11 +534,24 @@ pub fn build(plan: &MotionPlan, gaits: &[&Gait], sole: &SoleGeometry, dt: f64) -
                     to: Foothold { yaw: to_yaw, ..*to },
                     pitch: [
                         Curve::rest_through(&[(ta.min(t_lift - dt), 0.0), (t_lift, toe_pitch)]),
-                        Curve::through(
-                            &[(t_lift, toe_pitch), ((t_lift + t_land) / 2.0, 0.0), (t_land, -heel_pitch)],
-                            (0.0, 0.0),
-                            (0.0, 0.0),
-                        ),
+                        if swing_toe > toe_pitch {
+                            Curve::through(
+                                &[
+                                    (t_lift, toe_pitch),
+                                    (t_lift + tt * (0.7 * level_at).min(APEX_START), swing_toe),
+                                    (t_lift + tt * level_at, 0.0),
+                                    (t_land, -heel_pitch),
+                                ],
+                                (0.0, 0.0),
+                                (0.0, 0.0),
+                            )
+                        } else {
+                            Curve::through(
+                                &[(t_lift, toe_pitch), (t_lift + tt * level_at, 0.0), (t_land, -heel_pitch)],
+                                (0.0, 0.0),
+                                (0.0, 0.0),
+                            )
+                        },
                         Curve::rest_through(&[(t_land, -heel_pitch), (tb.max(t_land + dt), 0.0)]),
                     ],
                     path,
