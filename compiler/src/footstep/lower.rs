@@ -531,11 +531,11 @@ fn climb(
     let lat = [0, 1].map(|i| (stance[i].x - m.0, stance[i].y - m.1));
     for (j, l) in chosen.iter().enumerate() {
         let top = j + 1 == chosen.len() && l.end >= probe - res;
-        let along = if top {
-            l.start + p.sole_heel + margin
-        } else {
-            (l.start + l.end) / 2.0 + (p.sole_heel - p.sole_toe) / 2.0
-        };
+        // The sole in the middle of a tread, but never further in than just past the edge (heel
+        // a margin beyond it): a platform or a landing is deep, and only its edge is in reach.
+        let past_edge = l.start + p.sole_heel + margin;
+        let along =
+            if top { past_edge } else { ((l.start + l.end) / 2.0 + (p.sole_heel - p.sole_toe) / 2.0).min(past_edge) };
         let t = along - base;
         let lead = if j % 2 == 0 { Foot::Left } else { Foot::Right };
         for foot in [lead, other(lead)] {
