@@ -1,5 +1,7 @@
-//! Every example mission compiles and verifies; `tests/golden/compiled/NAME.summary` holds a rounded
-//! summary of each compiled example (footsteps, phase table, verification margins).
+//! `tests/golden/compiled/NAME.summary` holds the outcome of compiling each example: for an accepted
+//! mission a rounded summary (footsteps, phase table, verification margins); for a rejected one the
+//! `rejected` marker and its error diagnostics (code, line, message), so a change of outcome in either
+//! direction shows up in review.
 //!
 //! Re-bless with `BLESS=1 cargo test -p thbipc-tests --test golden_compiled`.
 
@@ -28,8 +30,15 @@ fn summary(name: &str) -> Result<String, String> {
                 .filter(|d| d.is_error())
                 .map(|d| format!("  {} line {}: {}", d.code, db.line_col(d.primary.span).0, d.message))
                 .collect();
-            format!("{name}: mission {} rejected:\n{}", mission.name, lines.join("\n"))
-        })?;
+            format!("mission {} rejected\n{}\n", mission.name, lines.join("\n"))
+        });
+        let c = match c {
+            Ok(c) => c,
+            Err(rejection) => {
+                s.push_str(&rejection);
+                continue;
+            }
+        };
         let h = &c.bundle.header;
         let _ =
             writeln!(s, "mission {} samples {} duration {:.3} s", mission.name, h.sample_count, c.timeline.duration());
@@ -78,7 +87,7 @@ fn summary(name: &str) -> Result<String, String> {
 }
 
 #[test]
-fn every_example_compiles_verifies_and_matches_its_summary() {
+fn every_example_matches_its_golden_outcome() {
     let mut names: Vec<String> = std::fs::read_dir(root().join("examples"))
         .expect("examples/")
         .filter_map(|e| e.ok())
