@@ -96,16 +96,28 @@ pub fn report_text(
         c.report.max_tracking_error * 1000.0,
         c.report.bus_load * 100.0
     );
-    let _ =
-        writeln!(s, "  {:<28} {:>11} {:>8} {:>9} {:>7}  statement", "line", "ZMP margin", "torque", "velocity", "bus");
-    for r in &c.report.statements {
-        let span = mission.statements.get(r.statement).map_or(mission.span, |st| st.span);
-        let (line, col) = db.line_col(span);
-        let text = db.snippet(span).lines().next().unwrap_or("").trim();
+    let rows: Vec<(String, &str)> = c
+        .report
+        .statements
+        .iter()
+        .map(|r| {
+            let span = mission.statements.get(r.statement).map_or(mission.span, |st| st.span);
+            let (line, col) = db.line_col(span);
+            let text = db.snippet(span).lines().next().unwrap_or("").trim();
+            (format!("{}:{line}:{col}", db.file(span.file).name), text)
+        })
+        .collect();
+    let width = rows.iter().map(|(place, _)| place.len()).max().unwrap_or(0).max(4);
+    let _ = writeln!(
+        s,
+        "  {:<width$} {:>11} {:>8} {:>9} {:>7}  statement",
+        "line", "ZMP margin", "torque", "velocity", "bus"
+    );
+    for (r, (place, text)) in c.report.statements.iter().zip(&rows) {
         let _ = writeln!(
             s,
-            "  {:<28} {:>8.1} mm {:>7.0}% {:>8.0}% {:>6.1}%  {}",
-            format!("{}:{line}:{col}", db.file(span.file).name),
+            "  {:<width$} {:>8.1} mm {:>7.0}% {:>8.0}% {:>6.1}%  {}",
+            place,
             r.min_zmp_margin * 1000.0,
             r.peak_torque_ratio * 100.0,
             r.peak_velocity_ratio * 100.0,
