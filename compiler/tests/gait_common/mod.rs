@@ -3,25 +3,13 @@
 #![allow(dead_code)]
 
 use compiler::plan::{Action, Foot, Foothold, MotionPlan, PlannedAction};
-use language::ir::{Gait, Mission, Motion, Pose2, SoleMode, Statement};
+use language::ir::{Gait, Mission, Motion, Pose2, Statement};
 use language::{SourceDb, Span};
 
-/// The paper's Tab. 1 gait.
+/// The paper's Tab. 1 gait: the planner scenarios' gait with the stdlib `natural` preset's foot
+/// lift (3 cm) and a 0.35 rad turn per step.
 pub fn tab1(span: Span) -> Gait {
-    Gait {
-        preset: "natural".into(),
-        step_length: 0.16,
-        step_width: 0.10,
-        cycle: 2.0,
-        single_support: 1.4,
-        double_support: 0.6,
-        foot_lift: 0.03,
-        sole_mode: SoleMode::HeelToe,
-        zmp_margin: 0.01,
-        max_turn_per_step: 0.35,
-        arm_swing: true,
-        span,
-    }
+    Gait { foot_lift: 0.03, max_turn_per_step: 0.35, span, ..compiler::footstep::scenarios::default_gait() }
 }
 
 pub struct Fixture {
