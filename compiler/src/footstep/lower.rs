@@ -442,7 +442,8 @@ struct Level {
 }
 
 /// Climb (or descend) the stairs or platform ahead: walk up to the first edge, then for each
-/// level: the left foot onto it, the right foot beside it.
+/// level: the lead foot onto it (heel a margin past its edge), the other foot beside it. On a
+/// tread deeper than the robot's reach the feet first walk to the tread's front.
 #[allow(clippy::too_many_arguments)]
 fn climb(
     ctx: &Ctx,
@@ -526,17 +527,30 @@ fn climb(
         ));
     }
     let m = midpoint(stance);
-    let base = (m.0 - m0.0) * cu + (m.1 - m0.1) * su; // how far the approach walked
-    let width = (stance[0].x - stance[1].x).hypot(stance[0].y - stance[1].y);
     let lat = [0, 1].map(|i| (stance[i].x - m.0, stance[i].y - m.1));
+    // How far along the heading line the stance midpoint is now.
+    let along_now = |stance: &[Foothold; 2]| {
+        let m = midpoint(stance);
+        (m.0 - m0.0) * cu + (m.1 - m0.1) * su
+    };
+    let reach = p.max_step_length.min(ctx.model.reachable.max_forward);
     for (j, l) in chosen.iter().enumerate() {
+        // The heel a margin past the edge, or the middle of a tread too shallow for that.
         let top = j + 1 == chosen.len() && l.end >= probe - res;
-        // The sole in the middle of a tread, but never further in than just past the edge (heel
-        // a margin beyond it): a platform or a landing is deep, and only its edge is in reach.
         let past_edge = l.start + p.sole_heel + margin;
-        let along =
-            if top { past_edge } else { ((l.start + l.end) / 2.0 + (p.sole_heel - p.sole_toe) / 2.0).min(past_edge) };
-        let t = along - base;
+        let middle = (l.start + l.end) / 2.0 + (p.sole_heel - p.sole_toe) / 2.0;
+        let along = if top { past_edge } else { middle.min(past_edge) };
+        // A tread deeper than the robot's reach: first walk to the front of the current tread
+        // (its toe a margin before the next edge), so the step up is one the leg can make.
+        if j > 0 && along - along_now(stance) > reach + 1e-9 {
+            let front = chosen[j - 1].end + res - p.sole_toe - margin;
+            let forward = front - along_now(stance);
+            if forward > 0.005 {
+                walk(ctx, stance, out, index, span, forward, 0.0, step_length, what)?;
+            }
+        }
+        let t = along - along_now(stance);
+        let m = midpoint(stance);
         let lead = if j % 2 == 0 { Foot::Left } else { Foot::Right };
         for foot in [lead, other(lead)] {
             let o = lat[idx(foot)];
@@ -544,6 +558,5 @@ fn climb(
             step(ctx, stance, out, index, span, what, foot, target)?;
         }
     }
-    let _ = width;
     Ok(())
 }

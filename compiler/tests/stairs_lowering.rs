@@ -1,0 +1,104 @@
+//! `climb stairs` becomes checked footsteps on any tread depth the robot can stand on: treads
+//! deeper than its reach get a walk to the tread's front before each step up, and no step is
+//! ever longer than the robot's reach.
+
+mod common;
+
+use compiler::footstep::scenarios::{map_decl, mission};
+use compiler::footstep::*;
+use compiler::plan::{Action, Foothold};
+use compiler::world::GridMap;
+use language::ir::{Feature, FeatureKind, Motion, Pose2};
+
+const RISE: f64 = 0.04;
+const WALK: Motion = Motion::Walk { distance: 0.8, direction: 0.0 };
+const UP: Motion = Motion::Stairs { up: true, steps: 3 };
+
+/// Three steps of `RISE` up from x = 2.0 m facing +x, then `motions` from (1.0 m, 1.0 m). With
+/// `down_at`, three steps of the same tread down again ending at that x.
+fn climb(tread: f64, down_at: Option<f64>, motions: Vec<Motion>) -> (PlanOutcome, Result<[Foothold; 2], String>) {
+    let stairs = |x: f64, facing: f64| Feature {
+        kind: FeatureKind::Stairs { at: [x, 1.0], facing, steps: 3, rise: RISE, tread, width: 0.8 },
+        span: Default::default(),
+    };
+    let mut features = vec![stairs(2.0, 0.0)];
+    features.extend(down_at.map(|x| stairs(x, std::f64::consts::PI)));
+    let decl = map_decl("room", [5.0, 2.0], 0.01, features);
+    let map = GridMap::from_decl(&decl, &|p| std::fs::read(p)).unwrap();
+    let m = mission(Some(decl), Pose2 { x: 1.0, y: 1.0, yaw: 0.0 }, motions);
+    let params = FootstepParams::default();
+    let out = plan_mission_detailed(&m, &map, &params, &PlanOptions::default());
+    let model = TransitionModel::stdlib("thbip2").unwrap();
+    let end = common::check_plan(&map, &params, &model, &out.plan, &|_| false);
+    (out, end)
+}
+
+/// The forward distance of every step from its support foot, in plan order.
+fn step_lengths(out: &PlanOutcome) -> Vec<f64> {
+    let mut stance = out.plan.start;
+    let mut lengths = vec![];
+    for a in &out.plan.actions {
+        let Action::Step { to, .. } = a.action else { continue };
+        let i = if to.foot == language::ir::Foot::Left { 0 } else { 1 };
+        lengths.push(to.x - stance[1 - i].x);
+        stance[i] = to;
+    }
+    lengths
+}
+
+#[test]
+fn deep_treads_are_climbed_with_a_walk_on_each_tread() {
+    let (out, end) = climb(0.25, None, vec![WALK, UP]);
+    assert!(out.diagnostics.is_empty(), "{:?}", out.diagnostics);
+    let end = end.expect("the independent checker accepts every step");
+    for f in end {
+        assert!((f.z - 3.0 * RISE).abs() < 1e-9, "both feet on the top tread: {end:?}");
+        assert!(f.x > 2.5 && f.x < 2.75, "on the third tread (2.50–2.75 m): {end:?}");
+    }
+    let climb: Vec<f64> = step_lengths(&out).into_iter().skip(6).collect();
+    let reach = TransitionModel::stdlib("thbip2").unwrap().reachable.max_forward;
+    assert!(climb.iter().all(|&d| d <= reach + 1e-9), "every step within reach: {climb:?}");
+    // The approach to the first edge, then per tread: two steps up and, below the top, two steps
+    // walking to its front.
+    let heights: Vec<f64> = out
+        .plan
+        .actions
+        .iter()
+        .filter(|a| a.statement == 1)
+        .filter_map(|a| match a.action {
+            Action::Step { to, .. } => Some(to.z),
+            _ => None,
+        })
+        .collect();
+    let want = [0.0, 0.0, 0.04, 0.04, 0.04, 0.04, 0.08, 0.08, 0.08, 0.08, 0.12, 0.12];
+    assert_eq!(heights.len(), want.len(), "{heights:?}");
+    for (z, w) in heights.iter().zip(want) {
+        assert!((z - w).abs() < 1e-9, "{heights:?}");
+    }
+}
+
+#[test]
+fn treads_within_reach_need_no_walk_on_them() {
+    let (out, end) = climb(0.18, None, vec![WALK, UP]);
+    assert!(out.diagnostics.is_empty(), "{:?}", out.diagnostics);
+    end.expect("the independent checker accepts every step");
+    let climbing = out.plan.actions.iter().filter(|a| a.statement == 1).count();
+    // The approach to the first edge (two steps), then two steps per tread.
+    assert_eq!(climbing, 2 + 2 * 3);
+}
+
+#[test]
+fn going_down_deep_treads_also_stays_within_reach() {
+    // Up to a 0.50 m landing at 2.50–3.00 m, across it and down the other side.
+    let (out, end) = climb(
+        0.25,
+        Some(3.5),
+        vec![WALK, UP, Motion::Walk { distance: 0.2, direction: 0.0 }, Motion::Stairs { up: false, steps: 3 }],
+    );
+    assert!(out.diagnostics.is_empty(), "{:?}", out.diagnostics);
+    let end = end.expect("the independent checker accepts every step");
+    assert!(end.iter().all(|f| f.z.abs() < 1e-9), "back on the floor: {end:?}");
+    let reach = TransitionModel::stdlib("thbip2").unwrap().reachable.max_forward;
+    let lengths = step_lengths(&out);
+    assert!(lengths.iter().all(|d| d.abs() <= reach + 1e-9), "{lengths:?}");
+}
