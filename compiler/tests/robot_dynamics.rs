@@ -2,27 +2,14 @@
 //! closed-form two-link pendulum, power balance and momentum rates against finite differences,
 //! invariance under base translation and yaw, and the support split.
 
+mod robot_common;
+
 use compiler::bundle::Support;
 use compiler::robot::*;
 use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
+use robot_common::{Rng, TOML, URDF};
 
-const URDF: &str = include_str!("../../stdlib/robots/thbip2/thbip2.urdf");
-const TOML: &str = include_str!("../../stdlib/robots/thbip2/thbip2.toml");
 const G: f64 = GRAVITY;
-
-/// xorshift64*: deterministic, no dependency.
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> f64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        (self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.next()
-    }
-}
 
 fn model() -> Model {
     Model::thbip2().unwrap()

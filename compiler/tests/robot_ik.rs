@@ -1,25 +1,12 @@
 //! Leg IK: FK → IK → FK round trips, the Newton fallback on a non-ideal geometry, error
 //! reporting, and the TOML's reach figures against the kinematics.
 
+mod robot_common;
+
 use compiler::plan::Foothold;
 use compiler::robot::*;
 use nalgebra::{Isometry3, Vector3};
-
-const URDF: &str = include_str!("../../stdlib/robots/thbip2/thbip2.urdf");
-const TOML: &str = include_str!("../../stdlib/robots/thbip2/thbip2.toml");
-
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> f64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        (self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.next()
-    }
-}
+use robot_common::{Rng, TOML, URDF};
 
 fn random_leg(m: &Model, foot: Foot, rng: &mut Rng) -> [f64; 6] {
     let mut q = [0.0; 6];

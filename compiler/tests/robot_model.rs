@@ -1,9 +1,9 @@
 //! THBIP-II description: URDF structure and numbers, TOML validation, check_urdf.
 
-use compiler::robot::{JOINT_NAMES, Model, NB, RobotError};
+mod robot_common;
 
-const URDF: &str = include_str!("../../stdlib/robots/thbip2/thbip2.urdf");
-const TOML: &str = include_str!("../../stdlib/robots/thbip2/thbip2.toml");
+use compiler::robot::{JOINT_NAMES, Model, NB, RobotError};
+use robot_common::{TOML, URDF};
 
 fn model() -> Model {
     Model::thbip2().expect("stdlib THBIP-II loads")

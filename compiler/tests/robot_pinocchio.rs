@@ -3,8 +3,11 @@
 //! Skipped LOUDLY when Python or Pinocchio is missing (set THBIPC_REQUIRE_PINOCCHIO=1 to fail
 //! instead). Python: $THBIPC_REF_PYTHON, else /work/.venv-ref/bin/python, else python3.
 
+mod robot_common;
+
 use compiler::robot::*;
 use nalgebra::{Isometry3, Vector3};
+use robot_common::Rng;
 use std::io::Write;
 use std::process::{Command, Stdio};
 
@@ -18,16 +21,6 @@ fn python() -> Option<String> {
     candidates.into_iter().find(|p| {
         Command::new(p).args(["-c", "import pinocchio"]).output().map(|o| o.status.success()).unwrap_or(false)
     })
-}
-
-struct Rng(u64);
-impl Rng {
-    fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        lo + (hi - lo) * ((self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 / (1u64 << 53) as f64)
-    }
 }
 
 #[test]
