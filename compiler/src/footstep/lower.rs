@@ -108,7 +108,7 @@ pub fn plan_mission_detailed(
     }
     outcome.plan.start = stance;
     for (index, st) in mission.statements.iter().enumerate() {
-        let r = lower_statement(&ctx, st, index, &mut stance, &mut outcome);
+        let r = Lowering { ctx: &ctx, stance: &mut stance, out: &mut outcome, index, span: st.span }.statement(st);
         if let Err(d) = r {
             outcome.diagnostics.push(with_trace(d, st));
             break;
@@ -197,240 +197,12 @@ fn check_step(
     Ok((Foothold { foot, x, y, z: z as f64 / 1000.0, yaw }, high as f64 / 1000.0))
 }
 
-/// Make a step (checked) and record it.
-#[allow(clippy::too_many_arguments)]
-fn step(
-    ctx: &Ctx,
-    stance: &mut [Foothold; 2],
-    out: &mut PlanOutcome,
-    index: usize,
-    span: Span,
-    what: &str,
-    foot: Foot,
-    target: (f64, f64, f64),
-) -> Result<(), Diagnostic> {
-    match check_step(ctx, stance, foot, target.0, target.1, target.2) {
-        Ok((hold, high)) => {
-            stance[idx(foot)] = hold;
-            out.plan.actions.push(PlannedAction { action: Action::Step { to: hold, obstacle_height: high }, statement: index });
-            Ok(())
-        }
-        Err(StepError::Map(r)) => {
-            let code = if matches!(r, Reject::Rise { .. }) { "E0405" } else { "E0409" };
-            Err(Diagnostic::error(
-                code,
-                format!("{what}: the step of the {} foot to ({:.2} m, {:.2} m) does not fit: {}", foot_name(foot), target.0, target.1, r.describe(ctx.params)),
-                span,
-                "this statement",
-            )
-            .with_help("steps are never shortened or moved; change the statement or the map"))
-        }
-        Err(StepError::Reach { x, y, yaw }) => Err(Diagnostic::error(
-            "E0410",
-            format!(
-                "{what}: the {} foot would land {:.2} m ahead, {:.2} m aside and turned {:.0}° from the support foot, outside the robot's reachable area",
-                foot_name(foot),
-                x,
-                y,
-                yaw.to_degrees()
-            ),
-            span,
-            "this statement",
-        )
-        .with_help("use a shorter step_length, a smaller turn per step, or split the motion")),
-    }
-}
-
 fn foot_name(foot: Foot) -> &'static str {
     if foot == Foot::Left { "left" } else { "right" }
 }
 
 fn midpoint(stance: &[Foothold; 2]) -> (f64, f64) {
     ((stance[0].x + stance[1].x) / 2.0, (stance[0].y + stance[1].y) / 2.0)
-}
-
-fn lower_statement(
-    ctx: &Ctx,
-    st: &Statement,
-    index: usize,
-    stance: &mut [Foothold; 2],
-    out: &mut PlanOutcome,
-) -> Result<(), Diagnostic> {
-    let span = st.span;
-    match &st.motion {
-        Motion::Stand { duration } => {
-            out.plan.actions.push(PlannedAction { action: Action::Stand { duration: *duration }, statement: index });
-            Ok(())
-        }
-        Motion::Kick { foot, strength, direction } => {
-            out.plan.actions.push(PlannedAction {
-                action: Action::Kick { foot: *foot, strength: *strength, direction: *direction },
-                statement: index,
-            });
-            Ok(())
-        }
-        Motion::Walk { distance, direction } => {
-            walk(ctx, stance, out, index, span, *distance, *direction, st.gait.step_length, "walk")
-        }
-        Motion::Turn { angle } => turn(ctx, stance, out, index, span, *angle, st.gait.max_turn_per_step),
-        Motion::Sidestep { distance } => sidestep(ctx, stance, out, index, span, *distance),
-        Motion::Stairs { up, steps } => climb(ctx, stance, out, index, span, *up, Some(*steps), st.gait.step_length),
-        Motion::Platform { up } => climb(ctx, stance, out, index, span, *up, None, st.gait.step_length),
-        Motion::Navigate { goal, planner, deadline } => {
-            let deadline = deadline.unwrap_or(ctx.options.default_deadline);
-            let nav = navigate(
-                ctx.terrain,
-                ctx.params,
-                ctx.model,
-                ctx.options,
-                *stance,
-                *goal,
-                *planner,
-                deadline,
-                index,
-                span,
-            );
-            for (hold, high) in &nav.steps {
-                stance[idx(hold.foot)] = *hold;
-                out.plan.actions.push(PlannedAction {
-                    action: Action::Step { to: *hold, obstacle_height: *high },
-                    statement: index,
-                });
-            }
-            out.plan.navigation.push(nav.report.clone());
-            let failure = nav.failure.clone();
-            out.navigations.push((index, nav));
-            match failure {
-                Some(d) => Err(d),
-                None => Ok(()),
-            }
-        }
-    }
-}
-
-/// Walk `distance` along `direction` (relative to the heading) in equal steps no longer than
-/// `step_length`, leading with the foot on the side of the motion, then close the stance.
-#[allow(clippy::too_many_arguments)]
-fn walk(
-    ctx: &Ctx,
-    stance: &mut [Foothold; 2],
-    out: &mut PlanOutcome,
-    index: usize,
-    span: Span,
-    distance: f64,
-    direction: f64,
-    step_length: f64,
-    what: &str,
-) -> Result<(), Diagnostic> {
-    if distance.abs() < 1e-9 {
-        return Ok(());
-    }
-    if !(step_length > 0.0 && distance.is_finite() && direction.is_finite()) {
-        return Err(Diagnostic::error(
-            "E0410",
-            format!("{what}: the step length must be positive"),
-            span,
-            "this statement",
-        ));
-    }
-    let (distance, direction) =
-        if distance < 0.0 { (-distance, direction + std::f64::consts::PI) } else { (distance, direction) };
-    let heading = stance[0].yaw;
-    let n = (distance / step_length - 1e-9).ceil().max(1.0) as usize;
-    let stride = distance / n as f64;
-    let (su, cu) = (heading + direction).sin_cos();
-    let m0 = midpoint(stance);
-    let lat = [0, 1].map(|i| (stance[i].x - m0.0, stance[i].y - m0.1));
-    let lead = if direction.sin() < -1e-9 { Foot::Right } else { Foot::Left };
-    let mut foot = lead;
-    for j in 1..=n + 1 {
-        let along = stride * j.min(n) as f64;
-        let l = lat[idx(foot)];
-        let target = (m0.0 + along * cu + l.0, m0.1 + along * su + l.1, heading);
-        step(ctx, stance, out, index, span, what, foot, target)?;
-        foot = other(foot);
-    }
-    Ok(())
-}
-
-/// Turn in place about the stance midpoint in equal increments no larger than the gait's (and
-/// the model's) turn per step; each increment: the foot on the turning side, then the other.
-fn turn(
-    ctx: &Ctx,
-    stance: &mut [Foothold; 2],
-    out: &mut PlanOutcome,
-    index: usize,
-    span: Span,
-    angle: f64,
-    max_turn: f64,
-) -> Result<(), Diagnostic> {
-    if angle.abs() < 1e-9 {
-        return Ok(());
-    }
-    let model_max = ctx.model.reachable.max_yaw_deg.to_radians();
-    let per = if max_turn > 0.0 { max_turn.min(model_max) } else { model_max };
-    let n = (angle.abs() / per - 1e-9).ceil().max(1.0) as usize;
-    let inc = angle / n as f64;
-    let m0 = midpoint(stance);
-    let h0 = stance[0].yaw;
-    let (s0, c0) = h0.sin_cos();
-    // Lateral offsets in the stance frame.
-    let local = [0, 1].map(|i| {
-        let (dx, dy) = (stance[i].x - m0.0, stance[i].y - m0.1);
-        (c0 * dx + s0 * dy, -s0 * dx + c0 * dy)
-    });
-    let lead = if angle > 0.0 { Foot::Left } else { Foot::Right };
-    for j in 1..=n {
-        let h = h0 + inc * j as f64;
-        let (s, c) = h.sin_cos();
-        for foot in [lead, other(lead)] {
-            let (lx, ly) = local[idx(foot)];
-            let target = (m0.0 + c * lx - s * ly, m0.1 + s * lx + c * ly, h);
-            step(ctx, stance, out, index, span, "turn", foot, target)?;
-        }
-    }
-    Ok(())
-}
-
-/// Step sideways: the foot on that side steps out, the other closes, in equal pairs no wider
-/// than the robot's lateral reach allows.
-fn sidestep(
-    ctx: &Ctx,
-    stance: &mut [Foothold; 2],
-    out: &mut PlanOutcome,
-    index: usize,
-    span: Span,
-    distance: f64,
-) -> Result<(), Diagnostic> {
-    if distance.abs() < 1e-9 {
-        return Ok(());
-    }
-    let width = (stance[0].x - stance[1].x).hypot(stance[0].y - stance[1].y);
-    let r = &ctx.model.reachable;
-    let max_lateral = (r.outer_center[1] + r.outer_radius).min(ctx.params.max_step_width);
-    let per = max_lateral - width;
-    if per <= 1e-3 {
-        return Err(Diagnostic::error(
-            "E0410",
-            format!(
-                "sidestep: the stance is already {width:.2} m wide, the robot's lateral reach is {max_lateral:.2} m"
-            ),
-            span,
-            "this statement",
-        ));
-    }
-    let n = (distance.abs() / per - 1e-9).ceil().max(1.0) as usize;
-    let d = distance / n as f64;
-    let heading = stance[0].yaw;
-    let (s, c) = heading.sin_cos();
-    let lead = if distance > 0.0 { Foot::Left } else { Foot::Right };
-    for _ in 0..n {
-        for foot in [lead, other(lead)] {
-            let f = stance[idx(foot)];
-            step(ctx, stance, out, index, span, "sidestep", foot, (f.x - s * d, f.y + c * d, heading))?;
-        }
-    }
-    Ok(())
 }
 
 /// A surface along the heading line: starts at `start` (m from the stance midpoint) at height `z`.
@@ -441,122 +213,310 @@ struct Level {
     z: f64,
 }
 
-/// Climb (or descend) the stairs or platform ahead: walk up to the first edge, then for each
-/// level: the lead foot onto it (heel a margin past its edge), the other foot beside it. On a
-/// tread deeper than the robot's reach the feet first walk to the tread's front.
-#[allow(clippy::too_many_arguments)]
-fn climb(
-    ctx: &Ctx,
-    stance: &mut [Foothold; 2],
-    out: &mut PlanOutcome,
+/// One statement being lowered: the stance it moves, where its steps go and the span a failure
+/// points at.
+struct Lowering<'a> {
+    ctx: &'a Ctx<'a>,
+    stance: &'a mut [Foothold; 2],
+    out: &'a mut PlanOutcome,
     index: usize,
     span: Span,
-    up: bool,
-    steps: Option<u32>,
-    step_length: f64,
-) -> Result<(), Diagnostic> {
-    let what = match (steps.is_some(), up) {
-        (true, true) => "climb stairs up",
-        (true, false) => "climb stairs down",
-        (false, true) => "step onto the platform",
-        (false, false) => "step off the platform",
-    };
-    let map = ctx.terrain.map;
-    let heading = stance[0].yaw;
-    let (su, cu) = heading.sin_cos();
-    let m0 = midpoint(stance);
-    let z0 = stance[0].z.max(stance[1].z);
-    let tol = ctx.params.flatness;
-    // The height profile ahead, cut into levels.
-    let probe = 2.0;
-    let res = map.resolution.min(0.01);
-    let n = (probe / res) as usize;
-    let mut levels: Vec<Level> = Vec::new();
-    for i in 0..=n {
-        let t = i as f64 * res;
-        let z = map.height_at(m0.0 + t * cu, m0.1 + t * su);
-        match levels.last_mut() {
-            Some(l) if (z - l.z).abs() <= tol => l.end = t,
-            _ => levels.push(Level { start: t, end: t, z }),
-        }
-    }
-    let wanted = steps.unwrap_or(1) as usize;
-    // Levels after the current one, going monotonically up (or down).
-    let mut chosen: Vec<Level> = Vec::new();
-    let mut last_z = z0;
-    for l in levels.iter().skip(1) {
-        if chosen.len() == wanted {
-            break;
-        }
-        let rises = if up { l.z > last_z + tol } else { l.z < last_z - tol };
-        if !rises {
-            break;
-        }
-        if l.z.abs() > 30.0 {
-            break; // a wall or the map edge, not a tread
-        }
-        chosen.push(*l);
-        last_z = l.z;
-    }
-    if chosen.len() < wanted {
-        let found = if chosen.is_empty() { "none".to_string() } else { format!("only {}", chosen.len()) };
-        let thing = if steps.is_some() { "stair steps" } else { "a platform edge" };
-        return Err(Diagnostic::error(
-            "E0411",
-            format!(
-                "{what}: expected {wanted} {thing} {} within {probe:.1} m ahead, found {found}",
-                if up { "up" } else { "down" }
-            ),
-            span,
-            "this statement",
-        )
-        .with_help("face the stairs or platform before this statement, or correct the count"));
-    }
-    let p = ctx.params;
-    let margin = p.clearance + 0.01;
-    // Walk up to the first edge: toe (or, going down, the sole's front) a margin before it.
-    let approach = chosen[0].start - p.sole_toe - margin;
-    if approach > 0.005 {
-        walk(ctx, stance, out, index, span, approach, 0.0, step_length, what)?;
-    } else if approach < -0.005 {
-        return Err(Diagnostic::error(
-            "E0409",
-            format!("{what}: the feet are already {:.2} m past the first edge", -approach),
-            span,
-            "this statement",
-        ));
-    }
-    let m = midpoint(stance);
-    let lat = [0, 1].map(|i| (stance[i].x - m.0, stance[i].y - m.1));
-    // How far along the heading line the stance midpoint is now.
-    let along_now = |stance: &[Foothold; 2]| {
-        let m = midpoint(stance);
-        (m.0 - m0.0) * cu + (m.1 - m0.1) * su
-    };
-    let reach = p.max_step_length.min(ctx.model.reachable.max_forward);
-    for (j, l) in chosen.iter().enumerate() {
-        // The heel a margin past the edge, or the middle of a tread too shallow for that.
-        let top = j + 1 == chosen.len() && l.end >= probe - res;
-        let past_edge = l.start + p.sole_heel + margin;
-        let middle = (l.start + l.end) / 2.0 + (p.sole_heel - p.sole_toe) / 2.0;
-        let along = if top { past_edge } else { middle.min(past_edge) };
-        // A tread deeper than the robot's reach: first walk to the front of the current tread
-        // (its toe a margin before the next edge), so the step up is one the leg can make.
-        if j > 0 && along - along_now(stance) > reach + 1e-9 {
-            let front = chosen[j - 1].end + res - p.sole_toe - margin;
-            let forward = front - along_now(stance);
-            if forward > 0.005 {
-                walk(ctx, stance, out, index, span, forward, 0.0, step_length, what)?;
+}
+
+impl Lowering<'_> {
+    fn statement(&mut self, st: &Statement) -> Result<(), Diagnostic> {
+        match &st.motion {
+            Motion::Stand { duration } => {
+                self.out
+                    .plan
+                    .actions
+                    .push(PlannedAction { action: Action::Stand { duration: *duration }, statement: self.index });
+                Ok(())
+            }
+            Motion::Kick { foot, strength, direction } => {
+                self.out.plan.actions.push(PlannedAction {
+                    action: Action::Kick { foot: *foot, strength: *strength, direction: *direction },
+                    statement: self.index,
+                });
+                Ok(())
+            }
+            Motion::Walk { distance, direction } => self.walk(*distance, *direction, st.gait.step_length, "walk"),
+            Motion::Turn { angle } => self.turn(*angle, st.gait.max_turn_per_step),
+            Motion::Sidestep { distance } => self.sidestep(*distance),
+            Motion::Stairs { up, steps } => self.climb(*up, Some(*steps), st.gait.step_length),
+            Motion::Platform { up } => self.climb(*up, None, st.gait.step_length),
+            Motion::Navigate { goal, planner, deadline } => {
+                let deadline = deadline.unwrap_or(self.ctx.options.default_deadline);
+                let nav = navigate(
+                    self.ctx.terrain,
+                    self.ctx.params,
+                    self.ctx.model,
+                    self.ctx.options,
+                    *self.stance,
+                    *goal,
+                    *planner,
+                    deadline,
+                    self.index,
+                    self.span,
+                );
+                for (hold, high) in &nav.steps {
+                    self.stance[idx(hold.foot)] = *hold;
+                    self.out.plan.actions.push(PlannedAction {
+                        action: Action::Step { to: *hold, obstacle_height: *high },
+                        statement: self.index,
+                    });
+                }
+                self.out.plan.navigation.push(nav.report.clone());
+                let failure = nav.failure.clone();
+                self.out.navigations.push((self.index, nav));
+                match failure {
+                    Some(d) => Err(d),
+                    None => Ok(()),
+                }
             }
         }
-        let t = along - along_now(stance);
-        let m = midpoint(stance);
-        let lead = if j % 2 == 0 { Foot::Left } else { Foot::Right };
-        for foot in [lead, other(lead)] {
-            let o = lat[idx(foot)];
-            let target = (m.0 + t * cu + o.0, m.1 + t * su + o.1, heading);
-            step(ctx, stance, out, index, span, what, foot, target)?;
+    }
+
+    /// Make a step (checked) and record it.
+    fn step(&mut self, what: &str, foot: Foot, target: (f64, f64, f64)) -> Result<(), Diagnostic> {
+        match check_step(self.ctx, self.stance, foot, target.0, target.1, target.2) {
+            Ok((hold, high)) => {
+                self.stance[idx(foot)] = hold;
+                self.out.plan.actions.push(PlannedAction { action: Action::Step { to: hold, obstacle_height: high }, statement: self.index });
+                Ok(())
+            }
+            Err(StepError::Map(r)) => {
+                let code = if matches!(r, Reject::Rise { .. }) { "E0405" } else { "E0409" };
+                Err(Diagnostic::error(
+                    code,
+                    format!("{what}: the step of the {} foot to ({:.2} m, {:.2} m) does not fit: {}", foot_name(foot), target.0, target.1, r.describe(self.ctx.params)),
+                    self.span,
+                    "this statement",
+                )
+                .with_help("steps are never shortened or moved; change the statement or the map"))
+            }
+            Err(StepError::Reach { x, y, yaw }) => Err(Diagnostic::error(
+                "E0410",
+                format!(
+                    "{what}: the {} foot would land {:.2} m ahead, {:.2} m aside and turned {:.0}° from the support foot, outside the robot's reachable area",
+                    foot_name(foot),
+                    x,
+                    y,
+                    yaw.to_degrees()
+                ),
+                self.span,
+                "this statement",
+            )
+            .with_help("use a shorter step_length, a smaller turn per step, or split the motion")),
         }
     }
-    Ok(())
+
+    /// Walk `distance` along `direction` (relative to the heading) in equal steps no longer than
+    /// `step_length`, leading with the foot on the side of the motion, then close the stance.
+    fn walk(&mut self, distance: f64, direction: f64, step_length: f64, what: &str) -> Result<(), Diagnostic> {
+        if distance.abs() < 1e-9 {
+            return Ok(());
+        }
+        if !(step_length > 0.0 && distance.is_finite() && direction.is_finite()) {
+            return Err(Diagnostic::error(
+                "E0410",
+                format!("{what}: the step length must be positive"),
+                self.span,
+                "this statement",
+            ));
+        }
+        let (distance, direction) =
+            if distance < 0.0 { (-distance, direction + std::f64::consts::PI) } else { (distance, direction) };
+        let heading = self.stance[0].yaw;
+        let n = (distance / step_length - 1e-9).ceil().max(1.0) as usize;
+        let stride = distance / n as f64;
+        let (su, cu) = (heading + direction).sin_cos();
+        let m0 = midpoint(self.stance);
+        let lat = [0, 1].map(|i| (self.stance[i].x - m0.0, self.stance[i].y - m0.1));
+        let lead = if direction.sin() < -1e-9 { Foot::Right } else { Foot::Left };
+        let mut foot = lead;
+        for j in 1..=n + 1 {
+            let along = stride * j.min(n) as f64;
+            let l = lat[idx(foot)];
+            let target = (m0.0 + along * cu + l.0, m0.1 + along * su + l.1, heading);
+            self.step(what, foot, target)?;
+            foot = other(foot);
+        }
+        Ok(())
+    }
+
+    /// Turn in place about the stance midpoint in equal increments no larger than the gait's (and
+    /// the model's) turn per step; each increment: the foot on the turning side, then the other.
+    fn turn(&mut self, angle: f64, max_turn: f64) -> Result<(), Diagnostic> {
+        if angle.abs() < 1e-9 {
+            return Ok(());
+        }
+        let model_max = self.ctx.model.reachable.max_yaw_deg.to_radians();
+        let per = if max_turn > 0.0 { max_turn.min(model_max) } else { model_max };
+        let n = (angle.abs() / per - 1e-9).ceil().max(1.0) as usize;
+        let inc = angle / n as f64;
+        let m0 = midpoint(self.stance);
+        let h0 = self.stance[0].yaw;
+        let (s0, c0) = h0.sin_cos();
+        // Lateral offsets in the stance frame.
+        let local = [0, 1].map(|i| {
+            let (dx, dy) = (self.stance[i].x - m0.0, self.stance[i].y - m0.1);
+            (c0 * dx + s0 * dy, -s0 * dx + c0 * dy)
+        });
+        let lead = if angle > 0.0 { Foot::Left } else { Foot::Right };
+        for j in 1..=n {
+            let h = h0 + inc * j as f64;
+            let (s, c) = h.sin_cos();
+            for foot in [lead, other(lead)] {
+                let (lx, ly) = local[idx(foot)];
+                let target = (m0.0 + c * lx - s * ly, m0.1 + s * lx + c * ly, h);
+                self.step("turn", foot, target)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Step sideways: the foot on that side steps out, the other closes, in equal pairs no wider
+    /// than the robot's lateral reach allows.
+    fn sidestep(&mut self, distance: f64) -> Result<(), Diagnostic> {
+        if distance.abs() < 1e-9 {
+            return Ok(());
+        }
+        let width = (self.stance[0].x - self.stance[1].x).hypot(self.stance[0].y - self.stance[1].y);
+        let r = &self.ctx.model.reachable;
+        let max_lateral = (r.outer_center[1] + r.outer_radius).min(self.ctx.params.max_step_width);
+        let per = max_lateral - width;
+        if per <= 1e-3 {
+            return Err(Diagnostic::error(
+                "E0410",
+                format!(
+                    "sidestep: the stance is already {width:.2} m wide, the robot's lateral reach is {max_lateral:.2} m"
+                ),
+                self.span,
+                "this statement",
+            ));
+        }
+        let n = (distance.abs() / per - 1e-9).ceil().max(1.0) as usize;
+        let d = distance / n as f64;
+        let heading = self.stance[0].yaw;
+        let (s, c) = heading.sin_cos();
+        let lead = if distance > 0.0 { Foot::Left } else { Foot::Right };
+        for _ in 0..n {
+            for foot in [lead, other(lead)] {
+                let f = self.stance[idx(foot)];
+                self.step("sidestep", foot, (f.x - s * d, f.y + c * d, heading))?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Climb (or descend) the stairs or platform ahead: walk up to the first edge, then for each
+    /// level: the lead foot onto it (heel a margin past its edge), the other foot beside it. On a
+    /// tread deeper than the robot's reach the feet first walk to the tread's front.
+    fn climb(&mut self, up: bool, steps: Option<u32>, step_length: f64) -> Result<(), Diagnostic> {
+        let what = match (steps.is_some(), up) {
+            (true, true) => "climb stairs up",
+            (true, false) => "climb stairs down",
+            (false, true) => "step onto the platform",
+            (false, false) => "step off the platform",
+        };
+        let map = self.ctx.terrain.map;
+        let heading = self.stance[0].yaw;
+        let (su, cu) = heading.sin_cos();
+        let m0 = midpoint(self.stance);
+        let z0 = self.stance[0].z.max(self.stance[1].z);
+        let tol = self.ctx.params.flatness;
+        // The height profile ahead, cut into levels.
+        let probe = 2.0;
+        let res = map.resolution.min(0.01);
+        let n = (probe / res) as usize;
+        let mut levels: Vec<Level> = Vec::new();
+        for i in 0..=n {
+            let t = i as f64 * res;
+            let z = map.height_at(m0.0 + t * cu, m0.1 + t * su);
+            match levels.last_mut() {
+                Some(l) if (z - l.z).abs() <= tol => l.end = t,
+                _ => levels.push(Level { start: t, end: t, z }),
+            }
+        }
+        let wanted = steps.unwrap_or(1) as usize;
+        // Levels after the current one, going monotonically up (or down).
+        let mut chosen: Vec<Level> = Vec::new();
+        let mut last_z = z0;
+        for l in levels.iter().skip(1) {
+            if chosen.len() == wanted {
+                break;
+            }
+            let rises = if up { l.z > last_z + tol } else { l.z < last_z - tol };
+            if !rises {
+                break;
+            }
+            if l.z.abs() > 30.0 {
+                break; // a wall or the map edge, not a tread
+            }
+            chosen.push(*l);
+            last_z = l.z;
+        }
+        if chosen.len() < wanted {
+            let found = if chosen.is_empty() { "none".to_string() } else { format!("only {}", chosen.len()) };
+            let thing = if steps.is_some() { "stair steps" } else { "a platform edge" };
+            return Err(Diagnostic::error(
+                "E0411",
+                format!(
+                    "{what}: expected {wanted} {thing} {} within {probe:.1} m ahead, found {found}",
+                    if up { "up" } else { "down" }
+                ),
+                self.span,
+                "this statement",
+            )
+            .with_help("face the stairs or platform before this statement, or correct the count"));
+        }
+        let p = self.ctx.params;
+        let margin = p.clearance + 0.01;
+        // Walk up to the first edge: toe (or, going down, the sole's front) a margin before it.
+        let approach = chosen[0].start - p.sole_toe - margin;
+        if approach > 0.005 {
+            self.walk(approach, 0.0, step_length, what)?;
+        } else if approach < -0.005 {
+            return Err(Diagnostic::error(
+                "E0409",
+                format!("{what}: the feet are already {:.2} m past the first edge", -approach),
+                self.span,
+                "this statement",
+            ));
+        }
+        let m = midpoint(self.stance);
+        let lat = [0, 1].map(|i| (self.stance[i].x - m.0, self.stance[i].y - m.1));
+        // How far along the heading line the stance midpoint is now.
+        let along_now = |stance: &[Foothold; 2]| {
+            let m = midpoint(stance);
+            (m.0 - m0.0) * cu + (m.1 - m0.1) * su
+        };
+        let reach = p.max_step_length.min(self.ctx.model.reachable.max_forward);
+        for (j, l) in chosen.iter().enumerate() {
+            // The heel a margin past the edge, or the middle of a tread too shallow for that.
+            let top = j + 1 == chosen.len() && l.end >= probe - res;
+            let past_edge = l.start + p.sole_heel + margin;
+            let middle = (l.start + l.end) / 2.0 + (p.sole_heel - p.sole_toe) / 2.0;
+            let along = if top { past_edge } else { middle.min(past_edge) };
+            // A tread deeper than the robot's reach: first walk to the front of the current tread
+            // (its toe a margin before the next edge), so the step up is one the leg can make.
+            if j > 0 && along - along_now(self.stance) > reach + 1e-9 {
+                let front = chosen[j - 1].end + res - p.sole_toe - margin;
+                let forward = front - along_now(self.stance);
+                if forward > 0.005 {
+                    self.walk(forward, 0.0, step_length, what)?;
+                }
+            }
+            let t = along - along_now(self.stance);
+            let m = midpoint(self.stance);
+            let lead = if j % 2 == 0 { Foot::Left } else { Foot::Right };
+            for foot in [lead, other(lead)] {
+                let o = lat[idx(foot)];
+                let target = (m.0 + t * cu + o.0, m.1 + t * su + o.1, heading);
+                self.step(what, foot, target)?;
+            }
+        }
+        Ok(())
+    }
 }
