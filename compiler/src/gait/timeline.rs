@@ -224,8 +224,6 @@ pub struct Timeline {
     feet: [FootTrack; 2],
     zmp_knots: Vec<(f64, [f64; 2])>,
     ground_knots: Vec<(f64, f64)>,
-    /// Fraction (0..1) of the walking crouch in effect: 0 standing, 1 walking.
-    crouch_knots: Vec<(f64, f64)>,
     pub footsteps: Vec<FootstepTiming>,
     /// Every swing (and kick). Its planning window runs from the start of the DS before lift-off
     /// to the end of the DS after touchdown (Tab. 1: 0.6 + 1.4 + 0.6 = 2.6 s).
@@ -293,6 +291,9 @@ fn roll_pitch(advance: f64, mode: SoleMode) -> f64 {
     }
 }
 
+/// Sole lift (m) above the surface it leaves of a foot stepping down (at most the gait's foot lift).
+const STEP_DOWN_LIFT: f64 = 0.015;
+
 /// How far the trailing foot is behind the stance foot at lift-off in the Tab. 1 walk (m).
 const TAB1_TRAIL: f64 = 0.16;
 
@@ -304,6 +305,8 @@ const SWING_TOE_DOWN: f64 = 0.35;
 /// Normalised swing time at which the swing foot reaches its apex height (the apex is held until
 /// 1 − `APEX_START`); the toe-down pitch peaks there.
 const APEX_START: f64 = 0.35;
+/// Fraction of the swing an obstacle step spends rising before the foot moves forward.
+const OBSTACLE_RISE: f64 = 0.15;
 
 /// Toe-off sole pitch: the heel-strike pitch, raised when the trailing foot starts further behind
 /// the stance foot than in Tab. 1 (`trail`, m). There a straight leg would need more hip extension
@@ -501,8 +504,17 @@ pub fn build(plan: &MotionPlan, gaits: &[&Gait], sole: &SoleGeometry, dt: f64) -
                 let lift_ankle = roll_ankle(&from, sole, toe_pitch);
                 let land_ankle = roll_ankle(to, sole, -heel_pitch);
                 let corner_drop = sole.toe.max(sole.heel) * swing_toe.max(heel_pitch).sin();
-                let apex_sole =
-                    (from.z.max(to.z) + g.foot_lift).max(obstacle_height + g.foot_lift.min(0.02)) + corner_drop;
+                // Stepping down, the foot only has to leave its own (higher) surface: lifting it a
+                // full foot_lift above that as well would fold the swing leg against the hip, which
+                // the stance leg on the lower surface cannot raise (ankle dorsiflexion limit).
+                let high = from.z.max(to.z);
+                let surface_lift = if to.z < from.z - 0.01 { g.foot_lift.min(STEP_DOWN_LIFT) } else { g.foot_lift };
+                let obstacle_top = if *obstacle_height > high + 1e-3 {
+                    obstacle_height + g.foot_lift.min(0.02)
+                } else {
+                    f64::NEG_INFINITY
+                };
+                let apex_sole = (high + surface_lift).max(obstacle_top) + corner_drop;
                 let apex = apex_sole + sole.ankle_height;
                 let tt = t_land - t_lift;
                 // The sole is level when the swing foot passes the stance foot (under the hip): toe
@@ -514,16 +526,57 @@ pub fn build(plan: &MotionPlan, gaits: &[&Gait], sole: &SoleGeometry, dt: f64) -
                     if b - a > 1e-6 { (-a / (b - a)).clamp(0.0, 1.0) } else { 0.5 }
                 };
                 let level_at = minimum_jerk_time_at(pass).clamp(0.35, 0.65);
+                // Over an obstacle higher than both surfaces (its edge may be just ahead of the toe)
+                // the foot rises before it moves forward.
+                let t_go =
+                    if *obstacle_height > from.z.max(to.z) + 1e-3 { t_lift + OBSTACLE_RISE * tt } else { t_lift };
                 let path = [
-                    Curve::rest_through(&[(t_lift, lift_ankle[0]), (t_land, land_ankle[0])]),
-                    Curve::rest_through(&[(t_lift, lift_ankle[1]), (t_land, land_ankle[1])]),
+                    Curve::rest_through(&[(t_go, lift_ankle[0]), (t_land, land_ankle[0])]),
+                    Curve::rest_through(&[(t_go, lift_ankle[1]), (t_land, land_ankle[1])]),
                     Curve::rest_through(&[
                         (t_lift, lift_ankle[2]),
                         (t_lift + APEX_START * tt, apex),
-                        (t_lift + 0.65 * tt, apex),
+                        (t_lift + (1.0 - APEX_START) * tt, apex),
                         (t_land, land_ankle[2]),
                     ]),
                 ];
+                // The toe-down no deeper than the ankle's rise allows: while the foot is still over
+                // the surface it leaves, its toe stays above it (a low lift, e.g. stepping down).
+                let t_toe_down = t_lift + tt * (0.7 * level_at).min(APEX_START);
+                let swing_pitch = |toe_down: f64| {
+                    if toe_down > toe_pitch {
+                        Curve::through(
+                            &[
+                                (t_lift, toe_pitch),
+                                (t_toe_down, toe_down),
+                                (t_lift + tt * level_at, 0.0),
+                                (t_land, -heel_pitch),
+                            ],
+                            (0.0, 0.0),
+                            (0.0, 0.0),
+                        )
+                    } else {
+                        Curve::through(
+                            &[(t_lift, toe_pitch), (t_lift + tt * level_at, 0.0), (t_land, -heel_pitch)],
+                            (0.0, 0.0),
+                            (0.0, 0.0),
+                        )
+                    }
+                };
+                let toe_clear = |curve: &Curve| {
+                    (1..=20).all(|i| {
+                        let t = t_lift + tt * level_at * i as f64 / 20.0;
+                        let p = curve.eval(t).p;
+                        let drop = sole.toe * p.sin() + sole.ankle_height * p.cos();
+                        path[2].eval(t).p - drop >= from.z - 1e-4
+                    })
+                };
+                let mut toe_down = swing_toe;
+                let mut pitch_swing = swing_pitch(toe_down);
+                while toe_down > toe_pitch && !toe_clear(&pitch_swing) {
+                    toe_down = (toe_down - 0.02).max(toe_pitch);
+                    pitch_swing = swing_pitch(toe_down);
+                }
                 let to_yaw = unwrap_near(from.yaw, to.yaw);
                 let mv = FootMove {
                     ta,
@@ -534,24 +587,7 @@ pub fn build(plan: &MotionPlan, gaits: &[&Gait], sole: &SoleGeometry, dt: f64) -
                     to: Foothold { yaw: to_yaw, ..*to },
                     pitch: [
                         Curve::rest_through(&[(ta.min(t_lift - dt), 0.0), (t_lift, toe_pitch)]),
-                        if swing_toe > toe_pitch {
-                            Curve::through(
-                                &[
-                                    (t_lift, toe_pitch),
-                                    (t_lift + tt * (0.7 * level_at).min(APEX_START), swing_toe),
-                                    (t_lift + tt * level_at, 0.0),
-                                    (t_land, -heel_pitch),
-                                ],
-                                (0.0, 0.0),
-                                (0.0, 0.0),
-                            )
-                        } else {
-                            Curve::through(
-                                &[(t_lift, toe_pitch), (t_lift + tt * level_at, 0.0), (t_land, -heel_pitch)],
-                                (0.0, 0.0),
-                                (0.0, 0.0),
-                            )
-                        },
+                        pitch_swing,
                         Curve::rest_through(&[(t_land, -heel_pitch), (tb.max(t_land + dt), 0.0)]),
                     ],
                     path,
@@ -691,19 +727,7 @@ pub fn build(plan: &MotionPlan, gaits: &[&Gait], sole: &SoleGeometry, dt: f64) -
     }
     dedup_knots(&mut zmp_knots);
     dedup_knots(&mut ground_knots);
-    let crouch_knots = vec![(0.0, 0.0), (round_to(START_HOLD, dt), 1.0), (t_stop + ds_last, 1.0), (t, 0.0)];
-    Ok(Timeline {
-        dt,
-        sample_count,
-        phases,
-        sole: *sole,
-        feet,
-        zmp_knots,
-        ground_knots,
-        crouch_knots,
-        footsteps,
-        swings,
-    })
+    Ok(Timeline { dt, sample_count, phases, sole: *sole, feet, zmp_knots, ground_knots, footsteps, swings })
 }
 
 fn dedup_knots<T>(k: &mut Vec<(f64, T)>) {
@@ -763,12 +787,9 @@ impl Timeline {
         Self::sample_scalar(&self.ground_knots, self.dt, self.sample_count, out);
     }
 
-    /// The walking crouch fraction per sample (0 standing → 1 walking, C² ramps in start/stop).
-    pub fn crouch(&self, out: &mut Vec<Pva>) {
-        Self::sample_scalar(&self.crouch_knots, self.dt, self.sample_count, out);
-    }
-
-    fn sample_scalar(knots: &[(f64, f64)], dt: f64, n: usize, out: &mut Vec<Pva>) {
+    /// Samples `n` values every `dt` of the scalar through `knots`: minimum-jerk (rest-to-rest
+    /// quintic) segments between knots, held before the first and after the last.
+    pub fn sample_scalar(knots: &[(f64, f64)], dt: f64, n: usize, out: &mut Vec<Pva>) {
         out.clear();
         let knots: Vec<(f64, [f64; 2])> = knots.iter().map(|&(t, z)| (t, [z, 0.0])).collect();
         let mut seg = 0;

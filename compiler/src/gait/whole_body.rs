@@ -178,22 +178,6 @@ pub fn generate(model: &Model, tl: &Timeline, options: &WholeBodyOptions) -> Res
     tl.zmp_reference(&mut rx, &mut ry);
     let mut ground: Vec<Pva> = Vec::with_capacity(n);
     tl.ground_height(&mut ground);
-    // Walking crouch: lower the pelvis so the longest step stays within 96 % of the leg's reach
-    // with the hip at most 62 % of the way from the stance ankle to the swing target.
-    let reach = model.leg(Foot::Left).thigh + model.leg(Foot::Left).shank;
-    let hip_height = pelvis0.z + model.leg(Foot::Left).hip.z - model.config.sole.ankle_height;
-    let crouch_depth = tl
-        .swings
-        .iter()
-        .filter(|s| !s.kick)
-        .map(|s| {
-            let d = (s.to.x - s.stance.x).hypot(s.to.y - s.stance.y);
-            let allowed = ((0.96 * reach).powi(2) - (0.62 * d).powi(2)).max(0.0).sqrt();
-            (hip_height - allowed + (s.stance.z - s.to.z).abs() / 2.0).max(0.0)
-        })
-        .fold(0.0, f64::max);
-    let mut crouch: Vec<Pva> = Vec::with_capacity(n);
-    tl.crouch(&mut crouch);
     let mut cx = AxisTrajectory::default();
     let mut cy = AxisTrajectory::default();
     track(&gains, &rx, rx[0], &mut cx);
@@ -239,6 +223,20 @@ pub fn generate(model: &Model, tl: &Timeline, options: &WholeBodyOptions) -> Res
         prev = y;
         yaw.push(y);
     }
+    // Walking crouch: lower the pelvis where, and only as far as, the legs need it.
+    let mut crouch: Vec<Pva> = Vec::with_capacity(n);
+    {
+        let planned: Vec<[f64; 2]> = (0..n)
+            .map(|k| {
+                let off = UnitQuaternion::from_euler_angles(0.0, 0.0, yaw[k]) * com_offset;
+                [cx.pos[k] - off.x, cy.pos[k] - off.y]
+            })
+            .collect();
+        let nominal: Vec<f64> = ground.iter().map(|g| pelvis0.z + g.p).collect();
+        let mut needed = Vec::with_capacity(n);
+        crouch_needed(model, &m.feet, &planned, &yaw, &nominal, &mut needed);
+        Timeline::sample_scalar(&crouch_knots(tl, &needed), dt, n, &mut crouch);
+    }
     // Correction added to the CoM plan (m), per axis.
     let mut corr_x = vec![0.0; n];
     let mut corr_y = vec![0.0; n];
@@ -260,7 +258,7 @@ pub fn generate(model: &Model, tl: &Timeline, options: &WholeBodyOptions) -> Res
             // the pelvis moves the CoM by only `gain` per metre (the stance leg stays put).
             let bx = cxp[k] - off.x + cx_r[k] / gain;
             let by = cyp[k] - off.y + cy_r[k] / gain;
-            let bz = pelvis0.z + ground[k].p - crouch_depth * crouch[k].p;
+            let bz = pelvis0.z + ground[k].p - crouch[k].p;
             let base = Isometry3::from_parts(Translation3::new(bx, by, bz), rot);
             let q = whole_body_ik(model, &base, &feet[k], arms[k]).map_err(|(foot, message)| {
                 let leg = model.leg(foot);
@@ -360,6 +358,84 @@ pub fn generate(model: &Model, tl: &Timeline, options: &WholeBodyOptions) -> Res
         }
     }
     Ok(m)
+}
+
+/// Fraction of the leg's reach (hip centre → ankle) the crouch keeps every leg within: the rest
+/// is room for the multibody correction's pelvis shifts and for the IK.
+pub const CROUCH_REACH: f64 = 0.96;
+
+/// Per sample, how far (m) the pelvis must come down from its nominal height (standing height
+/// above the ground profile) so that both legs stay within [`CROUCH_REACH`] of their reach, with
+/// the hips where the planned CoM puts them (`pelvis_xy`, `yaw`: the pelvis of the cart-table plan
+/// before the multibody correction, which moves it by millimetres) and the ankles where the
+/// timeline puts them. Zero where the nominal height already fits.
+pub fn crouch_needed(
+    model: &Model,
+    feet: &[[FootState; 2]],
+    pelvis_xy: &[[f64; 2]],
+    yaw: &[f64],
+    nominal_z: &[f64],
+    out: &mut Vec<f64>,
+) {
+    out.clear();
+    for k in 0..feet.len() {
+        let (s, c) = yaw[k].sin_cos();
+        let mut lowest = f64::INFINITY;
+        for foot in [Foot::Left, Foot::Right] {
+            let leg = model.leg(foot);
+            let r = CROUCH_REACH * (leg.thigh + leg.shank);
+            let hx = pelvis_xy[k][0] + c * leg.hip.x - s * leg.hip.y;
+            let hy = pelvis_xy[k][1] + s * leg.hip.x + c * leg.hip.y;
+            let a = feet[k][foot_slot(foot)].ankle;
+            let d2 = (a[0] - hx).powi(2) + (a[1] - hy).powi(2);
+            // Highest pelvis with this ankle within reach (the hip centre sits `hip.z` below it).
+            let top = a[2] + (r * r - d2).max(0.0).sqrt() - leg.hip.z;
+            lowest = lowest.min(top);
+        }
+        out.push((nominal_z[k] - lowest).max(0.0));
+    }
+}
+
+/// Knots `(t, m below the nominal pelvis height)` of the walking crouch from the per-sample need
+/// (`needed`, [`crouch_needed`]): a knot at every phase boundary and at the sixths of every single
+/// support and the thirds of every other phase (≈ 0.2 s apart in Tab. 1). Between knots the crouch
+/// is a minimum-jerk segment (C², at rest at every knot: a weighted mean `A (1 − s) + B s` of its
+/// two knots with `s` rising from 0 to 1), so raising a knot never lowers the curve anywhere. Each
+/// knot starts at the need at its time and both knots of a segment are raised by the largest
+/// shortfall on it, which leaves the crouch at least the need everywhere and within one segment of
+/// it: the pelvis comes down only around the steps that need it (long steps, steps up and down)
+/// and only as far and as long as they need it, so a flat walk before a flight of stairs is not
+/// crouched for the stairs and the trailing leg is not left folded after a step down. Zero at both
+/// ends (the robot stands).
+pub fn crouch_knots(tl: &Timeline, needed: &[f64]) -> Vec<(f64, f64)> {
+    use super::spline::Quintic;
+    let dt = tl.dt;
+    let n = needed.len();
+    if n == 0 {
+        return vec![(0.0, 0.0)];
+    }
+    let mut times = vec![0.0];
+    for p in &tl.phases {
+        let parts = if p.kind == super::timeline::PhaseKind::SingleSupport { 3 } else { 2 };
+        for i in 1..=parts {
+            times.push(p.t0 + (p.t1 - p.t0) * i as f64 / parts as f64);
+        }
+    }
+    times.dedup_by(|b, a| *b <= *a + 1e-9);
+    let index = |t: f64| ((t / dt).round().max(0.0) as usize).min(n - 1);
+    let last = times.len() - 1;
+    let mut value: Vec<f64> =
+        times.iter().enumerate().map(|(i, &t)| if i == 0 || i == last { 0.0 } else { needed[index(t)] }).collect();
+    for i in 0..last {
+        let (t0, t1) = (times[i], times[i + 1]);
+        let q = Quintic::rest_to_rest(t0, value[i], t1, value[i + 1]);
+        let short = (index(t0)..=index(t1)).map(|k| needed[k] - q.eval(k as f64 * dt).p).fold(0.0, f64::max);
+        if short > 0.0 {
+            value[i] += short;
+            value[i + 1] += short;
+        }
+    }
+    times.into_iter().zip(value).collect()
 }
 
 fn foot_slot(f: Foot) -> usize {
