@@ -44,6 +44,23 @@ static ALLOC: Counting = Counting;
 
 const RUNS: usize = 3;
 
+/// `PLANNER_RUNS` (runs per row), `PLANNER_ONLY` (comma-separated row-name prefixes) and
+/// `PLANNER_DEADLINE` (s) narrow the table down for profiling.
+fn env_runs() -> usize {
+    std::env::var("PLANNER_RUNS").ok().and_then(|v| v.parse().ok()).unwrap_or(RUNS).max(1)
+}
+
+fn env_deadline() -> f64 {
+    std::env::var("PLANNER_DEADLINE").ok().and_then(|v| v.parse().ok()).unwrap_or(2.0)
+}
+
+fn selected(name: &str) -> bool {
+    match std::env::var("PLANNER_ONLY") {
+        Ok(v) => v.split(',').any(|p| name.starts_with(p.trim())),
+        Err(_) => true,
+    }
+}
+
 fn reset_peak() -> usize {
     let now = CURRENT.load(Ordering::Relaxed);
     PEAK.store(now, Ordering::Relaxed);
@@ -94,7 +111,7 @@ fn run(map: &GridMap, planner: PlannerChoice, start: Pose2, goal: Pose2) -> (Vec
     let pre = t.elapsed().as_secs_f64();
     let pre_mem = PEAK.load(Ordering::Relaxed) - base;
     let mut rows = Vec::new();
-    for _ in 0..RUNS {
+    for _ in 0..env_runs() {
         let base = reset_peak();
         let out = navigate(
             &terrain,
@@ -104,7 +121,7 @@ fn run(map: &GridMap, planner: PlannerChoice, start: Pose2, goal: Pose2) -> (Vec
             stance(start, 0.10),
             goal,
             planner,
-            2.0,
+            env_deadline(),
             0,
             Default::default(),
         );
@@ -125,6 +142,9 @@ fn run(map: &GridMap, planner: PlannerChoice, start: Pose2, goal: Pose2) -> (Vec
 }
 
 fn print(name: &str, map: &GridMap, planner: PlannerChoice, start: Pose2, goal: Pose2) {
+    if !selected(name) {
+        return;
+    }
     let (rows, pre, pre_mem) = run(map, planner, start, goal);
     let r = &rows[0];
     let first = rows.iter().all(|r| r.first.is_some()).then(|| median(rows.iter().map(|r| r.first.unwrap()).collect()));

@@ -38,6 +38,7 @@ fn exhaustive(
         [[gf[0].x, gf[0].y], [gf[1].x, gf[1].y]],
         1e3,
         params.step_over_height,
+        params.sole_inner.max(params.sole_outer),
     );
     let region = Goal { pose: goal, tolerance: options.goal_tolerance, yaw_tolerance: options.goal_yaw_tolerance };
     let mut g = Graph::new(terrain, params, model, options, &h, region);
@@ -64,10 +65,11 @@ fn exhaustive(
         for &(s, c) in &succ {
             // The graph reads a state's swing foot from its parent: record the cheapest one.
             let n = &mut g.nodes[s as usize];
-            if d + c < n.g {
-                n.g = d + c;
+            let nd = d + c as u64;
+            if nd < n.g as u64 {
+                n.g = nd as u32;
                 n.parent = id;
-                heap.push(Reverse((d + c, s)));
+                heap.push(Reverse((nd, s)));
             }
         }
         assert!(g.nodes.len() < 1_500_000, "exhaustive search too large");

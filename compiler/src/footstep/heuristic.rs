@@ -2,13 +2,20 @@
 //! lower bound on the remaining cost.
 //!
 //! An ankle only ever rests on standable cells or swings over cells no higher than the step-over
-//! height above a standable surface, so its path to the goal stays in the "passable" set (standable
-//! cells, and obstacles no higher than the highest standable surface plus the step-over height).
-//! The Dijkstra runs on a coarse grid (cells of `max(resolution, 5 cm)`; a coarse cell is passable
-//! if any of its cells is) from every coarse cell touching the disk the goal ankles lie in, with
-//! 8-connected moves. Its distance `D` over-estimates a continuous path of length `ℓ` by at most the
-//! octile factor and two coarse cells, so `(D − 2√2·c) / 1.0824 ≤ ℓ`: an admissible bound on how
-//! far each foot still has to swing. Unreached cells get `+∞`: no ankle there can reach the goal.
+//! height above a standable surface, and every ankle position lies on a swing segment whose
+//! corridor (the sole's widest half on either side) must hold no cell the swing cannot clear.
+//! So its path to the goal stays in the "passable" set: points at least the corridor half-width
+//! from the centre of every "tall" cell (unknown, walls, obstacles higher than the highest
+//! standable surface plus the step-over height). Next to walls this is the foot's width the
+//! search would otherwise try to squeeze through. The Dijkstra runs on a coarse grid (cells of
+//! `max(resolution, 5 cm)`; a coarse cell is passable if any of its fine cells is) from every
+//! coarse cell touching the disk the goal ankles lie in, with 8-connected moves. Its distance `D`
+//! over-estimates a continuous path of length `ℓ` by at most the octile factor and two coarse
+//! cells, so `(D − 2√2·c) / 1.0824 ≤ ℓ`: an admissible bound on how far each foot still has to
+//! swing. Unreached cells get `+∞`: no ankle there can reach the goal.
+//!
+//! Cost: O(fine cells) to classify, a stamp of the corridor disk around each tall cell that
+//! borders a free one, and the Dijkstra over the coarse cells.
 
 use crate::world::terrain::Terrain;
 use crate::world::{CellKind, WALL_MM};
@@ -35,9 +42,12 @@ pub struct DistanceToGoal {
 
 impl DistanceToGoal {
     /// `goal_radius`: every goal ankle position lies within this distance of `goal` (m);
-    /// `step_over`: the swing's step-over height (m).
+    /// `step_over`: the swing's step-over height (m); `half_width`: the half-width of the swing
+    /// corridor (the sole's widest half, m), how far every ankle position stays from a cell the
+    /// swing cannot clear.
     /// `feet`: the nominal goal ankle positions (left, right); a goal foothold lies within
     /// `foot_radius` of its own.
+    #[allow(clippy::too_many_arguments)]
     pub fn new(
         terrain: &Terrain,
         goal: [f64; 2],
@@ -45,21 +55,56 @@ impl DistanceToGoal {
         feet: [[f64; 2]; 2],
         foot_radius: f64,
         step_over: f64,
+        half_width: f64,
+    ) -> DistanceToGoal {
+        DistanceToGoal::build(terrain, goal, goal_radius, feet, foot_radius, step_over, half_width, None)
+    }
+
+    /// As [`DistanceToGoal::new`], but only the coarse cells within `radius` of a point of
+    /// `corridor` are passable: a guide along a known route (the RRT's), not a lower bound.
+    #[allow(clippy::too_many_arguments)]
+    pub fn along(
+        terrain: &Terrain,
+        goal: [f64; 2],
+        goal_radius: f64,
+        feet: [[f64; 2]; 2],
+        foot_radius: f64,
+        step_over: f64,
+        half_width: f64,
+        corridor: &[[f64; 2]],
+        radius: f64,
+    ) -> DistanceToGoal {
+        let c = Some((corridor, radius));
+        DistanceToGoal::build(terrain, goal, goal_radius, feet, foot_radius, step_over, half_width, c)
+    }
+
+    /// The same goal with only the cells near `corridor` passable (see [`DistanceToGoal::along`]).
+    pub fn guide(
+        &self,
+        terrain: &Terrain,
+        step_over: f64,
+        half_width: f64,
+        corridor: &[[f64; 2]],
+        radius: f64,
+    ) -> DistanceToGoal {
+        let (g, gr, feet, fr) = (self.goal, self.goal_radius, self.feet, self.foot_radius);
+        DistanceToGoal::along(terrain, g, gr, feet, fr, step_over, half_width, corridor, radius)
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn build(
+        terrain: &Terrain,
+        goal: [f64; 2],
+        goal_radius: f64,
+        feet: [[f64; 2]; 2],
+        foot_radius: f64,
+        step_over: f64,
+        half_width: f64,
+        corridor: Option<(&[[f64; 2]], f64)>,
     ) -> DistanceToGoal {
         let map = terrain.map;
         if !map.bounded {
-            return DistanceToGoal {
-                bounded: false,
-                origin: [0.0; 2],
-                cell: 1.0,
-                nx: 0,
-                ny: 0,
-                dist: vec![],
-                goal,
-                goal_radius,
-                feet,
-                foot_radius,
-            };
+            return DistanceToGoal::straight_feet(goal, goal_radius, feet, foot_radius);
         }
         let factor = (0.05 / map.resolution).round().max(1.0) as usize;
         let cell = factor as f64 * map.resolution;
@@ -70,18 +115,83 @@ impl DistanceToGoal {
             .max()
             .unwrap_or(0);
         let limit = top + (step_over * 1000.0).round() as i32 + terrain.tol_mm as i32;
+        let (fnx, fny) = (map.nx, map.ny);
+        // A "tall" cell is one no swing clears: unknown, a wall, or higher than any standable
+        // surface plus the step-over height.
+        let tall = |i: usize| match map.kind[i] {
+            CellKind::Standable => false,
+            CellKind::Obstacle => map.height_mm[i] == WALL_MM || (map.height_mm[i] as i32) > limit,
+            CellKind::Unknown => true,
+        };
+        // Every ankle position lies on a swing segment, whose corridor holds every cell centre
+        // closer than `half_width`: an ankle is never that close to a tall cell's centre. A fine
+        // cell is blocked when even its farthest point (half a diagonal from its centre) is
+        // closer. The nearest tall cell to a free cell borders a free cell, so only border
+        // cells need stamping.
+        let reach = half_width - map.resolution * std::f64::consts::FRAC_1_SQRT_2;
+        let mut blocked: Vec<bool> = (0..fnx * fny).map(tall).collect();
+        if reach > 0.0 {
+            let r_cells = (reach / map.resolution).ceil() as i64;
+            let r2 = (reach / map.resolution).powi(2);
+            let mut stamp: Vec<(i64, i64)> = Vec::new();
+            for dy in -r_cells..=r_cells {
+                for dx in -r_cells..=r_cells {
+                    if ((dx * dx + dy * dy) as f64) < r2 {
+                        stamp.push((dx, dy));
+                    }
+                }
+            }
+            let mut border = Vec::new();
+            for iy in 0..fny {
+                for ix in 0..fnx {
+                    let i = iy * fnx + ix;
+                    if !tall(i) {
+                        continue;
+                    }
+                    let free_next = (ix > 0 && !tall(i - 1))
+                        || (ix + 1 < fnx && !tall(i + 1))
+                        || (iy > 0 && !tall(i - fnx))
+                        || (iy + 1 < fny && !tall(i + fnx));
+                    if free_next {
+                        border.push((ix as i64, iy as i64));
+                    }
+                }
+            }
+            for (bx, by) in border {
+                for &(dx, dy) in &stamp {
+                    let (qx, qy) = (bx + dx, by + dy);
+                    if qx >= 0 && qy >= 0 && (qx as usize) < fnx && (qy as usize) < fny {
+                        blocked[qy as usize * fnx + qx as usize] = true;
+                    }
+                }
+            }
+        }
         let mut passable = vec![false; nx * ny];
-        for iy in 0..map.ny {
-            for ix in 0..map.nx {
-                let i = iy * map.nx + ix;
-                let ok = match map.kind[i] {
-                    CellKind::Standable => true,
-                    CellKind::Obstacle => map.height_mm[i] != WALL_MM && (map.height_mm[i] as i32) <= limit,
-                    CellKind::Unknown => false,
-                };
-                if ok {
+        for iy in 0..fny {
+            for ix in 0..fnx {
+                if !blocked[iy * fnx + ix] {
                     passable[(iy / factor) * nx + ix / factor] = true;
                 }
+            }
+        }
+        if let Some((points, radius)) = corridor {
+            let mut near = vec![false; nx * ny];
+            let rc = (radius / cell).ceil() as i64 + 1;
+            for p in points {
+                let (cx, cy) =
+                    (((p[0] - map.origin[0]) / cell).floor() as i64, ((p[1] - map.origin[1]) / cell).floor() as i64);
+                for qy in (cy - rc).max(0)..=(cy + rc).min(ny as i64 - 1) {
+                    for qx in (cx - rc).max(0)..=(cx + rc).min(nx as i64 - 1) {
+                        let (x, y) =
+                            (map.origin[0] + (qx as f64 + 0.5) * cell, map.origin[1] + (qy as f64 + 0.5) * cell);
+                        if (x - p[0]).hypot(y - p[1]) <= radius {
+                            near[qy as usize * nx + qx as usize] = true;
+                        }
+                    }
+                }
+            }
+            for (p, n) in passable.iter_mut().zip(near) {
+                *p &= n;
             }
         }
         let mut dist = vec![f32::INFINITY; nx * ny];
@@ -137,6 +247,28 @@ impl DistanceToGoal {
             }
         }
         DistanceToGoal { bounded: true, origin: map.origin, cell, nx, ny, dist, goal, goal_radius, feet, foot_radius }
+    }
+
+    /// The straight-line bound only (as on an unbounded floor): the distance to the disk of
+    /// `goal_radius` around `goal`, and for each foot to the disk of `foot_radius` around `goal`.
+    /// Admissible on any map; used by the RRT's local searches toward intermediate targets.
+    pub fn straight(goal: [f64; 2], goal_radius: f64, foot_radius: f64) -> DistanceToGoal {
+        DistanceToGoal::straight_feet(goal, goal_radius, [goal, goal], foot_radius)
+    }
+
+    fn straight_feet(goal: [f64; 2], goal_radius: f64, feet: [[f64; 2]; 2], foot_radius: f64) -> DistanceToGoal {
+        DistanceToGoal {
+            bounded: false,
+            origin: [0.0; 2],
+            cell: 1.0,
+            nx: 0,
+            ny: 0,
+            dist: vec![],
+            goal,
+            goal_radius,
+            feet,
+            foot_radius,
+        }
     }
 
     /// A lower bound (m) on the length of any ankle path from `(x, y)` into the goal disk;

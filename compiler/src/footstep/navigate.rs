@@ -117,6 +117,7 @@ pub fn navigate(
         [[gf[0].x, gf[0].y], [gf[1].x, gf[1].y]],
         foot_radius,
         params.step_over_height,
+        params.sole_inner.max(params.sole_outer),
     );
     let (max_expansions, wall) = match options.budget {
         Budget::Expansions { rate, wall_factor } => {
@@ -144,7 +145,10 @@ pub fn navigate(
             }
         }
     }
-    let stagnation = (planner == PlannerChoice::Auto).then_some(options.stagnation_expansions);
+    // auto: hand over to RRT after the stagnation window without progress (at most a quarter of
+    // the budget, so the RRT keeps most of it).
+    let stagnation =
+        (planner == PlannerChoice::Auto).then_some(options.stagnation_expansions.min(max_expansions / 4).max(1));
     let mut stop;
     let mut partial: Vec<(Foothold, f64)>;
     let mut rrt_explored = Vec::new();
@@ -160,7 +164,7 @@ pub fn navigate(
             out.first_solution = Some((r.expansions, t0.elapsed().as_secs_f64()));
         }
     } else {
-        let limits = Limits { max_expansions, wall, stagnation };
+        let limits = Limits { max_expansions, wall, stagnation, first_plan: false };
         let res = ara_star(&mut graph, &roots, limits, t0);
         out.report.expansions = graph.expansions;
         out.first_solution = res.first_solution;
@@ -194,7 +198,7 @@ pub fn navigate(
     }
     out.memory_bytes = graph.memory_bytes() + heuristic.memory_bytes();
     let every = (graph.nodes.len() / 4000).max(1);
-    out.explored = graph.nodes.iter().step_by(every).map(|n| [n.hold.x, n.hold.y]).collect();
+    out.explored = (0..graph.nodes.len() as u32).step_by(every).map(|id| graph.hold(id)).map(|h| [h.x, h.y]).collect();
     out.explored.extend(rrt_explored);
     out.report.seconds = t0.elapsed().as_secs_f64();
     out.report.steps = out.steps.len();
@@ -276,6 +280,6 @@ fn run_rrt(
             f(&ys, f64::max, f64::NEG_INFINITY) + 2.0,
         ]
     });
-    let limits = Limits { max_expansions, wall, stagnation: None };
+    let limits = Limits { max_expansions, wall, stagnation: None, first_plan: false };
     rrt(graph, roots, limits, options.seed, bounds, t0)
 }

@@ -1,24 +1,44 @@
 //! RRT in footstep space, for narrow passages and local minima.
 //!
-//! The tree grows over the same footstep graph as A* (same lattice, validity and all of T_d plus
-//! the step-change placements): a target is drawn (the goal with probability `GOAL_BIAS`, else a
-//! uniform point over the map), the tree node whose support foot is nearest to it is extended by
-//! up to `EXTEND_STEPS` greedy steps toward it (each the valid successor landing closest to the
-//! target, if it gets closer). A node that comes within `CONNECT_RADIUS` of the goal tries to
-//! finish with a small A* (ε = 2, `CONNECT_EXPANSIONS`) that lands the feet side by side in the
-//! goal region. Random numbers come from SplitMix64 with a fixed seed; nearest-node ties go to
-//! the older node: the same input gives the same plan.
+//! The tree's vertices are footstep states (support foot, swing foot) and its edges footstep
+//! sequences of the same transition model as A* (same lattice, validity, dynamic calling and
+//! step-change placements). Each iteration draws a target (the goal with probability
+//! `GOAL_BIAS`, else a uniform point of the map that a sole could stand on), picks the tree
+//! vertex whose stance midpoint is nearest to it, steers toward it by at most `STEER` metres and
+//! extends with a small weighted A* (ε = 3, `EXTEND_EXPANSIONS`, straight-line heuristic, any
+//! heading) toward that point: the state it gets closest to becomes a new vertex when it made
+//! progress. The local search turns and side-steps where a greedy step could not, so the tree
+//! crosses a narrow gap once a target falls beyond it. A vertex within `CONNECT_RADIUS` of the
+//! goal tries to finish with an A* over the navigate's own (geodesic) heuristic (ε = 2,
+//! `CONNECT_EXPANSIONS`) that lands the feet side by side in the goal region.
+//!
+//! Random numbers come from SplitMix64 with a fixed seed; nearest-vertex ties go to the older
+//! vertex: the same input gives the same plan. Every expansion of the local searches counts
+//! against the navigate's budget.
 
 use super::heuristic::DistanceToGoal;
 use super::params::PlanOptions;
-use super::search::{Graph, Limits, NONE, Stop, ara_star};
+use super::search::{Goal, Graph, Limits, Stop, ara_star};
 use crate::plan::Foothold;
+use language::ir::Pose2;
 use std::time::Instant;
 
-const GOAL_BIAS: f64 = 0.2;
-const EXTEND_STEPS: usize = 12;
-const CONNECT_RADIUS: f64 = 0.6;
+const GOAL_BIAS: f64 = 0.3;
+/// Farthest an extension aims from its vertex (m).
+const STEER: f64 = 1.2;
+/// The local search stops within this distance of its target (m).
+const EXTEND_TOLERANCE: f64 = 0.1;
+const EXTEND_EXPANSIONS: u64 = 400;
+/// A new vertex must bring the stance this much closer to the target (m).
+const MIN_PROGRESS: f64 = 0.05;
+const CONNECT_RADIUS: f64 = 0.8;
 const CONNECT_EXPANSIONS: u64 = 3_000;
+/// Budget of the guided search that shortens a found route.
+const REFINE_EXPANSIONS: u64 = 20_000;
+/// Half-width of the corridor around the RRT's route that guides it (m).
+const REFINE_CORRIDOR: f64 = 0.35;
+/// Draws of a free target before falling back to the goal.
+const TARGET_TRIES: usize = 16;
 
 /// SplitMix64.
 pub struct Rng(u64);
@@ -44,33 +64,74 @@ pub struct RrtResult {
     /// Footholds placed (with swing heights), start excluded, if the goal was reached.
     pub path: Option<Vec<(Foothold, f64)>>,
     pub cost: u64,
-    /// Expansions spent (tree growth plus the connecting searches).
+    /// Expansions spent (all local and connecting searches).
     pub expansions: u64,
     pub stop: Stop,
-    /// The tree node nearest the goal (by the heuristic), for partial plans.
+    /// The path to the tree vertex nearest the goal (by the geodesic bound), for partial plans.
     pub closest: Vec<(Foothold, f64)>,
-    /// Support positions of the tree (for pictures).
+    /// Stance midpoints of the tree's vertices (for pictures).
     pub explored: Vec<[f64; 2]>,
 }
 
-/// Grow the tree from `roots` until the goal is reached or the limits stop it. `bounds` is the
-/// sampling box `[x0, y0, x1, y1]`.
+/// A tree vertex: a footstep state and the steps from its parent vertex.
+struct Vertex {
+    support: Foothold,
+    other: Foothold,
+    parent: usize,
+    steps: Vec<(Foothold, f64)>,
+    cost: u64,
+}
+
+impl Vertex {
+    fn mid(&self) -> [f64; 2] {
+        [(self.support.x + self.other.x) / 2.0, (self.support.y + self.other.y) / 2.0]
+    }
+}
+
+/// Grow the tree from the start stance until the goal is reached or the limits stop it.
+/// `graph` supplies the map, model and goal (its nodes are not used); `roots` are its start
+/// states (support, swing foot pairs); `bounds` is the sampling box `[x0, y0, x1, y1]`.
 pub fn rrt(graph: &mut Graph, roots: &[u32], limits: Limits, seed: u64, bounds: [f64; 4], t0: Instant) -> RrtResult {
     let mut rng = Rng::new(seed);
-    let mut in_tree = vec![false; graph.nodes.len()];
-    let mut tree: Vec<u32> = Vec::new();
-    for &r in roots {
-        graph.nodes[r as usize].g = 0;
-        in_tree[r as usize] = true;
-        tree.push(r);
-    }
+    let mut tree: Vec<Vertex> = roots
+        .iter()
+        .map(|&r| Vertex {
+            support: graph.hold(r),
+            other: graph.other_foot(r),
+            parent: usize::MAX,
+            steps: vec![],
+            cost: 0,
+        })
+        .collect();
     let goal = graph.goal.pose;
-    let mut succ = Vec::new();
-    let mut connect_spent = 0u64;
-    let mut closest = roots.first().copied().unwrap_or(0);
-    let mut tried_connect: Vec<bool> = Vec::new();
-    let stop = loop {
-        if graph.expansions + connect_spent >= limits.max_expansions {
+    let mut spent = 0u64;
+    let mut closest = 0usize;
+    let mut closest_d = f64::INFINITY;
+    let mut tried_connect: Vec<bool> = vec![false; tree.len()];
+    let mut result: Option<(usize, Tail)> = None;
+    let extend_options = PlanOptions { initial_epsilon: 3.0, epsilon_step: 0.0, ..graph.options.clone() };
+    // Vertices to try connecting from: the roots first.
+    let mut pending: Vec<usize> = (0..tree.len()).collect();
+    let stop = 'grow: loop {
+        for v in pending.drain(..) {
+            let d = geodesic(graph.heuristic, tree[v].mid());
+            if d < closest_d {
+                closest_d = d;
+                closest = v;
+            }
+            let m = tree[v].mid();
+            if !tried_connect[v] && (m[0] - goal.x).hypot(m[1] - goal.y) <= CONNECT_RADIUS {
+                tried_connect[v] = true;
+                let budget = CONNECT_EXPANSIONS.min(limits.max_expansions.saturating_sub(spent));
+                let (found, n) = connect(graph, tree[v].support, tree[v].other, budget, t0);
+                spent += n;
+                if let Some((tail, tail_cost)) = found {
+                    result = Some((v, (tail, tail_cost)));
+                    break 'grow Stop::Optimal;
+                }
+            }
+        }
+        if spent >= limits.max_expansions {
             break Stop::Budget;
         }
         if let Some((start, secs)) = limits.wall
@@ -78,117 +139,174 @@ pub fn rrt(graph: &mut Graph, roots: &[u32], limits: Limits, seed: u64, bounds: 
         {
             break Stop::Budget;
         }
-        let target = if rng.unit() < GOAL_BIAS {
-            [goal.x, goal.y]
-        } else {
-            [bounds[0] + rng.unit() * (bounds[2] - bounds[0]), bounds[1] + rng.unit() * (bounds[3] - bounds[1])]
-        };
-        let dist = |g: &Graph, id: u32| {
-            let h = &g.nodes[id as usize].hold;
-            (h.x - target[0]).hypot(h.y - target[1])
-        };
-        let mut cur = tree[0];
+        let target = sample(graph, &mut rng, bounds, [goal.x, goal.y]);
+        let mut near = 0usize;
         let mut best = f64::INFINITY;
-        for &id in &tree {
-            let d = dist(graph, id);
+        for (i, v) in tree.iter().enumerate() {
+            let m = v.mid();
+            let d = (m[0] - target[0]).hypot(m[1] - target[1]);
             if d < best {
                 best = d;
-                cur = id;
+                near = i;
             }
         }
-        for _ in 0..EXTEND_STEPS {
-            graph.successors(cur, &mut succ);
-            if in_tree.len() < graph.nodes.len() {
-                in_tree.resize(graph.nodes.len(), false);
+        let m = tree[near].mid();
+        let scale = if best > STEER { STEER / best } else { 1.0 };
+        let aim = [m[0] + (target[0] - m[0]) * scale, m[1] + (target[1] - m[1]) * scale];
+        let budget = EXTEND_EXPANSIONS.min(limits.max_expansions - spent);
+        let (reached, n) = extend(graph, &extend_options, &tree[near], aim, budget, t0);
+        spent += n;
+        if let Some(mut v) = reached {
+            v.parent = near;
+            v.cost += tree[near].cost;
+            let progress = (m[0] - aim[0]).hypot(m[1] - aim[1]) - (v.mid()[0] - aim[0]).hypot(v.mid()[1] - aim[1]);
+            if progress >= MIN_PROGRESS {
+                tree.push(v);
+                tried_connect.push(false);
+                pending.push(tree.len() - 1);
             }
-            let here = dist(graph, cur);
-            let mut pick: Option<(f64, u32, u64)> = None;
-            for &(s, c) in &succ {
-                if in_tree[s as usize] {
-                    continue;
-                }
-                let d = dist(graph, s);
-                if d < here && pick.is_none_or(|(bd, _, _)| d < bd) {
-                    pick = Some((d, s, c));
-                }
-            }
-            let Some((_, s, c)) = pick else { break };
-            let g = graph.nodes[cur as usize].g + c;
-            let n = &mut graph.nodes[s as usize];
-            n.parent = cur;
-            n.g = g;
-            in_tree[s as usize] = true;
-            tree.push(s);
-            if n.h < graph.nodes[closest as usize].h {
-                closest = s;
-            }
-            if graph.nodes[s as usize].goal {
-                let path = graph.path(s);
-                let explored =
-                    tree.iter().map(|&id| [graph.nodes[id as usize].hold.x, graph.nodes[id as usize].hold.y]).collect();
-                return RrtResult {
-                    path: Some(path.clone()),
-                    cost: g,
-                    expansions: graph.expansions + connect_spent,
-                    stop: Stop::Optimal,
-                    closest: path,
-                    explored,
-                };
-            }
-            let hold = graph.nodes[s as usize].hold;
-            if tried_connect.len() < graph.nodes.len() {
-                tried_connect.resize(graph.nodes.len(), false);
-            }
-            if (hold.x - goal.x).hypot(hold.y - goal.y) <= CONNECT_RADIUS && !tried_connect[s as usize] {
-                tried_connect[s as usize] = true;
-                let other = graph.other_foot(s);
-                let (found, spent) = connect(graph, hold, other, t0);
-                connect_spent += spent;
-                if let Some((tail, tail_cost)) = found {
-                    let mut path = graph.path(s);
-                    path.extend(tail);
-                    let explored = tree
-                        .iter()
-                        .map(|&id| [graph.nodes[id as usize].hold.x, graph.nodes[id as usize].hold.y])
-                        .collect();
-                    return RrtResult {
-                        path: Some(path.clone()),
-                        cost: g + tail_cost,
-                        expansions: graph.expansions + connect_spent,
-                        stop: Stop::Optimal,
-                        closest: path,
-                        explored,
-                    };
-                }
-            }
-            cur = s;
         }
     };
-    let explored = tree.iter().map(|&id| [graph.nodes[id as usize].hold.x, graph.nodes[id as usize].hold.y]).collect();
-    RrtResult {
-        path: None,
-        cost: 0,
-        expansions: graph.expansions + connect_spent,
-        stop,
-        closest: if graph.nodes[closest as usize].parent == NONE { Vec::new() } else { graph.path(closest) },
-        explored,
+    let explored = tree.iter().map(Vertex::mid).collect();
+    let path_to = |v: usize| {
+        let mut chain = Vec::new();
+        let mut cur = v;
+        while cur != usize::MAX {
+            chain.push(cur);
+            cur = tree[cur].parent;
+        }
+        chain.iter().rev().flat_map(|&i| tree[i].steps.iter().copied()).collect::<Vec<_>>()
+    };
+    match result {
+        Some((v, (tail, tail_cost))) => {
+            let mut path = path_to(v);
+            path.extend(tail);
+            let mut cost = tree[v].cost + tail_cost;
+            let budget = REFINE_EXPANSIONS.min(limits.max_expansions.saturating_sub(spent));
+            let (better, n) = refine(graph, &path, budget, t0);
+            spent += n;
+            if let Some((p, c)) = better
+                && c < cost
+            {
+                path = p;
+                cost = c;
+            }
+            RrtResult { path: Some(path.clone()), cost, expansions: spent, stop, closest: path, explored }
+        }
+        None => RrtResult { path: None, cost: 0, expansions: spent, stop, closest: path_to(closest), explored },
     }
+}
+
+/// The geodesic lower bound from a stance midpoint to the goal (∞ where unreachable).
+fn geodesic(h: &DistanceToGoal, p: [f64; 2]) -> f64 {
+    h.lower_bound(p[0], p[1])
+}
+
+/// A target: the goal with probability [`GOAL_BIAS`], else a uniform point of `bounds` where
+/// the navigate's heuristic says a foot can reach the goal (tried [`TARGET_TRIES`] times).
+fn sample(graph: &Graph, rng: &mut Rng, bounds: [f64; 4], goal: [f64; 2]) -> [f64; 2] {
+    if rng.unit() < GOAL_BIAS {
+        return goal;
+    }
+    for _ in 0..TARGET_TRIES {
+        let p = [bounds[0] + rng.unit() * (bounds[2] - bounds[0]), bounds[1] + rng.unit() * (bounds[3] - bounds[1])];
+        if graph.terrain.flat_window(p[0], p[1]).is_some() && graph.heuristic.lower_bound(p[0], p[1]).is_finite() {
+            return p;
+        }
+    }
+    goal
 }
 
 /// Footholds with their swing heights, and the path cost.
 type Tail = (Vec<(Foothold, f64)>, u64);
 
-/// A small weighted A* from one tree node into the goal region.
-fn connect(graph: &Graph, support: Foothold, other: Foothold, t0: Instant) -> (Option<Tail>, u64) {
+/// A small weighted A* from vertex `from` toward `aim` (any heading, straight-line heuristic):
+/// the state it expanded closest to `aim` as a vertex (parent unset, cost from `from`), if it
+/// moved, and the expansions spent.
+fn extend(
+    graph: &Graph,
+    options: &PlanOptions,
+    from: &Vertex,
+    aim: [f64; 2],
+    budget: u64,
+    t0: Instant,
+) -> (Option<Vertex>, u64) {
+    let radius = graph.model.nominal_width / 2.0 + EXTEND_TOLERANCE;
+    let heuristic = DistanceToGoal::straight(aim, radius, radius);
+    let region =
+        Goal { pose: Pose2 { x: aim[0], y: aim[1], yaw: 0.0 }, tolerance: EXTEND_TOLERANCE, yaw_tolerance: 4.0 };
+    let mut local = graph.with_goal(options, &heuristic, region);
+    let Ok(root) = local.add_root(from.support, from.other) else { return (None, 0) };
+    let limits = Limits { max_expansions: budget, wall: None, stagnation: None, first_plan: true };
+    let r = ara_star(&mut local, &[root], limits, t0);
+    let end = r.goal.unwrap_or(r.closest);
+    let spent = local.expansions;
+    if end == root {
+        return (None, spent);
+    }
+    let v = Vertex {
+        support: local.hold(end),
+        other: local.other_foot(end),
+        parent: usize::MAX,
+        steps: local.path(end),
+        cost: local.nodes[end as usize].g as u64,
+    };
+    (Some(v), spent)
+}
+
+/// An A* from one tree vertex into the goal region, over the navigate's own heuristic.
+fn connect(graph: &Graph, support: Foothold, other: Foothold, budget: u64, t0: Instant) -> (Option<Tail>, u64) {
+    if budget == 0 {
+        return (None, 0);
+    }
     let options = PlanOptions { initial_epsilon: 2.0, epsilon_step: 0.0, ..graph.options.clone() };
-    let heuristic: &DistanceToGoal = graph.heuristic;
-    let mut local = Graph::new(graph.terrain, graph.params, graph.model, &options, heuristic, graph.goal);
+    let mut local = graph.with_goal(&options, graph.heuristic, graph.goal);
     let Ok(root) = local.add_root(support, other) else { return (None, 0) };
-    let limits = Limits { max_expansions: CONNECT_EXPANSIONS, wall: None, stagnation: None };
+    let limits = Limits { max_expansions: budget, wall: None, stagnation: None, first_plan: true };
     let r = ara_star(&mut local, &[root], limits, t0);
     let spent = local.expansions;
     match r.goal {
-        Some(id) => (Some((local.path(id), local.nodes[id as usize].g)), spent),
+        Some(id) => (Some((local.path(id), local.nodes[id as usize].g as u64)), spent),
+        None => (None, spent),
+    }
+}
+
+/// Shorten a route found by the tree: a weighted A* (the navigate's ε, goal shots) over the same
+/// footstep graph, guided by the geodesic distance through a corridor around the route's
+/// footholds. The random detours of the tree go, its way around the obstacles stays. The guide
+/// is not a lower bound off the corridor, so the result claims no ε bound (the RRT never does).
+fn refine(graph: &Graph, route: &[(Foothold, f64)], budget: u64, t0: Instant) -> (Option<Tail>, u64) {
+    if budget == 0 || !graph.terrain.map.bounded || graph.nodes.len() < 2 {
+        return (None, 0);
+    }
+    let mut corridor: Vec<[f64; 2]> = route.iter().map(|(h, _)| [h.x, h.y]).collect();
+    let roots: Vec<u32> =
+        (0..graph.nodes.len() as u32).filter(|&id| graph.nodes[id as usize].parent == super::search::NONE).collect();
+    for &r in &roots {
+        let h = graph.hold(r);
+        corridor.push([h.x, h.y]);
+    }
+    let p = graph.params;
+    let guide = graph.heuristic.guide(
+        graph.terrain,
+        p.step_over_height,
+        p.sole_inner.max(p.sole_outer),
+        &corridor,
+        REFINE_CORRIDOR,
+    );
+    let options = PlanOptions { epsilon_step: 0.0, ..graph.options.clone() };
+    let mut local = graph.with_goal(&options, &guide, graph.goal);
+    let mut starts = Vec::new();
+    for &r in &roots {
+        if let Ok(id) = local.add_root(graph.hold(r), graph.other_foot(r)) {
+            starts.push(id);
+        }
+    }
+    let limits = Limits { max_expansions: budget, wall: None, stagnation: None, first_plan: true };
+    let res = ara_star(&mut local, &starts, limits, t0);
+    let spent = local.expansions;
+    match res.goal {
+        Some(id) => (Some((local.path(id), local.nodes[id as usize].g as u64)), spent),
         None => (None, spent),
     }
 }

@@ -36,7 +36,9 @@ pub struct FxHasher(u64);
 
 impl Hasher for FxHasher {
     fn finish(&self) -> u64 {
-        self.0
+        // The multiply only carries upward: bring the well-mixed high bits down to where the
+        // table takes its bucket index (as rustc's FxHasher does).
+        self.0.rotate_left(26)
     }
     fn write(&mut self, bytes: &[u8]) {
         for b in bytes {
@@ -65,35 +67,72 @@ pub type FxMap<K, V> = HashMap<K, V, BuildHasherDefault<FxHasher>>;
 /// Placement index of a root state (its `G` is the given start foot, not a lattice placement).
 pub const ROOT: u8 = u8::MAX;
 pub const NONE: u32 = u32::MAX;
+/// `g` of a state not reached yet; `h` of a state with no path to the goal.
+pub const UNREACHED: u32 = u32::MAX;
 
+/// A foothold on the lattice, packed into 52 bits: `ix`, `iy` (i16 lattice steps in the family's
+/// frame), heading bin `k` (11 bits), family (8 bits), `left` (1 bit). A state key adds the
+/// placement that put the foot down (8 bits, [`ROOT`] for roots) above bit 52.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub struct FootKey {
-    pub family: u8,
-    pub ix: i32,
-    pub iy: i32,
-    pub k: u16,
-    pub left: bool,
+pub struct FootKey(pub u64);
+
+impl FootKey {
+    /// `None` when the position leaves the i16 lattice range (±327 m at 1 cm).
+    pub fn new(family: u8, ix: i32, iy: i32, k: u16, left: bool) -> Option<FootKey> {
+        let (x, y) = (i16::try_from(ix).ok()?, i16::try_from(iy).ok()?);
+        Some(FootKey(
+            (x as u16 as u64)
+                | ((y as u16 as u64) << 16)
+                | (((k & 0x7ff) as u64) << 32)
+                | ((family as u64) << 43)
+                | ((left as u64) << 51),
+        ))
+    }
+    pub fn ix(self) -> i32 {
+        self.0 as u16 as i16 as i32
+    }
+    pub fn iy(self) -> i32 {
+        (self.0 >> 16) as u16 as i16 as i32
+    }
+    pub fn k(self) -> u16 {
+        ((self.0 >> 32) & 0x7ff) as u16
+    }
+    pub fn family(self) -> u8 {
+        (self.0 >> 43) as u8
+    }
+    pub fn left(self) -> bool {
+        (self.0 >> 51) & 1 == 1
+    }
+    fn state(self, prev: u8) -> u64 {
+        self.0 | ((prev as u64) << 52)
+    }
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub struct StateKey {
-    pub foot: FootKey,
-    pub prev: u8,
-}
-
+/// One search state, 32 bytes: the support foot `F` as a packed lattice key (its world pose is
+/// recomputed from the key, see [`Graph::hold`]), the placement that put it down, costs and
+/// links. The swing foot `G` is the parent's support (or the root's start foot).
 #[derive(Clone, Debug)]
 pub struct Node {
-    pub key: StateKey,
-    /// The support foothold `F` (world).
-    pub hold: Foothold,
-    pub z_mm: i16,
+    key: u64,
+    pub g: u32,
+    pub h: u32,
     pub parent: u32,
-    pub g: u64,
-    pub h: u64,
-    /// Highest terrain under the swing that put `F` down (world z, m).
-    pub swing_high: f64,
-    pub goal: bool,
     closed_in: u32,
+    /// Support height of `F` (mm).
+    pub z_mm: i16,
+    /// Highest terrain under the swing that put `F` down (mm).
+    swing_mm: i16,
+    pub goal: bool,
+}
+
+impl Node {
+    pub fn foot(&self) -> FootKey {
+        FootKey(self.key & ((1 << 52) - 1))
+    }
+    /// The placement that put `F` down ([`ROOT`] for a root).
+    pub fn prev(&self) -> u8 {
+        (self.key >> 52) as u8
+    }
 }
 
 /// The lattice frame of one family of states (anchored at a root's support foot).
@@ -102,6 +141,8 @@ struct Frame {
     x: f64,
     y: f64,
     yaw: f64,
+    sin: f64,
+    cos: f64,
 }
 
 /// The goal region.
@@ -120,22 +161,40 @@ pub struct RejectStats {
     pub first: [Option<Reject>; 8],
 }
 
+fn reject_kind(r: &Reject) -> usize {
+    match r {
+        Reject::OffMap { .. } => 0,
+        Reject::OnObstacle { .. } => 1,
+        Reject::Uneven { .. } => 2,
+        Reject::TooClose { .. } => 3,
+        Reject::FeetOverlap => 4,
+        Reject::Rise { .. } => 5,
+        Reject::SwingBlocked { .. } => 6,
+        Reject::NoHeightChange => 7,
+    }
+}
+
 impl RejectStats {
     fn add(&mut self, r: Reject) {
-        let i = match r {
-            Reject::OffMap { .. } => 0,
-            Reject::OnObstacle { .. } => 1,
-            Reject::Uneven { .. } => 2,
-            Reject::TooClose { .. } => 3,
-            Reject::FeetOverlap => 4,
-            Reject::Rise { .. } => 5,
-            Reject::SwingBlocked { .. } => 6,
-            Reject::NoHeightChange => 7,
-        };
+        let i = reject_kind(&r);
         self.counts[i] += 1;
         if self.first[i].is_none() {
             self.first[i] = Some(r);
         }
+    }
+    /// Count a rejection of kind `i` seen before (its first instance is already recorded).
+    fn add_again(&mut self, i: usize) {
+        self.counts[i] += 1;
+    }
+}
+
+/// Foothold cache entry: `Ok(z)` as `z` (mm) in the low 16 bits, a rejection as its kind + 1
+/// in the high bits.
+#[inline]
+fn pack_foothold(r: &Result<i16, Reject>) -> u32 {
+    match r {
+        Ok(z) => *z as u16 as u32,
+        Err(e) => (reject_kind(e) as u32 + 1) << 16,
     }
 }
 
@@ -149,8 +208,9 @@ pub struct Graph<'a> {
     pub goal: Goal,
     frames: Vec<Frame>,
     pub nodes: Vec<Node>,
-    index: FxMap<StateKey, u32>,
-    feet: FxMap<FootKey, Result<i16, Reject>>,
+    index: FxMap<u64, u32>,
+    /// Foothold validity by foot key ([`pack_foothold`]).
+    feet: FxMap<u64, u32>,
     /// `[side][heading][placement]`: the two soles keep their gap.
     apart: Vec<bool>,
     /// The start foot `G` of each root family.
@@ -205,48 +265,90 @@ impl<'a> Graph<'a> {
         }
     }
 
+    /// An empty graph over the same map, robot and model with another goal, heuristic and
+    /// options (the RRT's local searches).
+    pub fn with_goal<'b>(&self, options: &'b PlanOptions, heuristic: &'b DistanceToGoal, goal: Goal) -> Graph<'b>
+    where
+        'a: 'b,
+    {
+        Graph {
+            terrain: self.terrain,
+            params: self.params,
+            model: self.model,
+            options,
+            heuristic,
+            goal,
+            frames: Vec::new(),
+            nodes: Vec::new(),
+            index: FxMap::default(),
+            feet: FxMap::default(),
+            apart: self.apart.clone(),
+            root_other: Vec::new(),
+            rejects: RejectStats::default(),
+            max_swing: self.max_swing,
+            expansions: 0,
+        }
+    }
+
     /// Add a root state: support `support` (its lattice is anchored here), `other` swings next.
     /// Returns the node, or why the support foothold itself is invalid.
     pub fn add_root(&mut self, support: Foothold, other: Foothold) -> Result<u32, Reject> {
+        if self.frames.len() >= u8::MAX as usize {
+            return Err(Reject::OffMap { x: support.x, y: support.y });
+        }
         let family = self.frames.len() as u8;
-        self.frames.push(Frame { x: support.x, y: support.y, yaw: support.yaw });
+        let (sin, cos) = support.yaw.sin_cos();
+        self.frames.push(Frame { x: support.x, y: support.y, yaw: support.yaw, sin, cos });
         self.root_other.push(other);
         let z = foothold_height(self.terrain, self.params, support.foot, support.x, support.y, support.yaw)?;
-        let key =
-            StateKey { foot: FootKey { family, ix: 0, iy: 0, k: 0, left: support.foot == Foot::Left }, prev: ROOT };
-        let hold = Foothold { z: z as f64 / 1000.0, ..support };
+        let foot = FootKey::new(family, 0, 0, 0, support.foot == Foot::Left).expect("origin fits");
+        let key = foot.state(ROOT);
+        let hold = self.world_hold(foot, z);
         let id = self.nodes.len() as u32;
         let h = self.h(&hold, &other, ROOT);
-        self.nodes.push(Node {
-            key,
-            hold,
-            z_mm: z,
-            parent: NONE,
-            g: 0,
-            h,
-            swing_high: hold.z,
-            goal: false,
-            closed_in: 0,
-        });
+        self.nodes.push(Node { key, g: UNREACHED, h, parent: NONE, closed_in: 0, z_mm: z, swing_mm: z, goal: false });
         self.index.insert(key, id);
         Ok(id)
     }
 
-    fn world(&self, f: &FootKey) -> (f64, f64, f64) {
-        let fr = self.frames[f.family as usize];
-        let (s, c) = fr.yaw.sin_cos();
-        let (lx, ly) = (f.ix as f64 * self.model.position, f.iy as f64 * self.model.position);
-        (fr.x + c * lx - s * ly, fr.y + s * lx + c * ly, fr.yaw + f.k as f64 * self.model.bin_angle())
+    #[inline]
+    fn world(&self, f: FootKey) -> (f64, f64, f64) {
+        let fr = self.frames[f.family() as usize];
+        let (lx, ly) = (f.ix() as f64 * self.model.position, f.iy() as f64 * self.model.position);
+        (
+            fr.x + fr.cos * lx - fr.sin * ly,
+            fr.y + fr.sin * lx + fr.cos * ly,
+            fr.yaw + f.k() as f64 * self.model.bin_angle(),
+        )
+    }
+
+    #[inline]
+    fn world_hold(&self, f: FootKey, z_mm: i16) -> Foothold {
+        let (x, y, yaw) = self.world(f);
+        Foothold { foot: if f.left() { Foot::Left } else { Foot::Right }, x, y, z: z_mm as f64 / 1000.0, yaw }
+    }
+
+    /// The support foothold `F` of node `id` (world).
+    #[inline]
+    pub fn hold(&self, id: u32) -> Foothold {
+        let n = &self.nodes[id as usize];
+        self.world_hold(n.foot(), n.z_mm)
+    }
+
+    /// Highest terrain under the swing that put node `id`'s support down (world z, m).
+    pub fn swing_high(&self, id: u32) -> f64 {
+        self.nodes[id as usize].swing_mm as f64 / 1000.0
     }
 
     /// The other foot `G` of a node (its parent's support, or the root's start foot).
     pub fn other_foot(&self, id: u32) -> Foothold {
         let n = &self.nodes[id as usize];
-        if n.parent == NONE { self.root_other[n.key.foot.family as usize] } else { self.nodes[n.parent as usize].hold }
+        if n.parent == NONE { self.root_other[n.foot().family() as usize] } else { self.hold(n.parent) }
     }
 
-    /// Heuristic of the state with support `f` and swing foot `g` (see the module docs).
-    fn h(&self, f: &Foothold, g: &Foothold, prev: u8) -> u64 {
+    /// Heuristic of the state with support `f` and swing foot `g` (see the module docs);
+    /// [`UNREACHED`] when no path to the goal exists.
+    fn h(&self, f: &Foothold, g: &Foothold, prev: u8) -> u32 {
         if self.is_goal(f, g, prev) {
             return 0;
         }
@@ -256,7 +358,7 @@ impl<'a> Graph<'a> {
             self.heuristic.foot_lower_bound(g.x, g.y, g.foot == Foot::Left),
         );
         if !df.is_finite() || !dg.is_finite() {
-            return u64::MAX;
+            return UNREACHED;
         }
         // g moves first: it needs n_g swings on steps 1, 3, …; f needs n_f on steps 2, 4, ….
         let swings = |d: f64| (d / self.max_swing - 1e-9).ceil().max(0.0) as u64;
@@ -268,7 +370,7 @@ impl<'a> Graph<'a> {
         let by_turn = (turn_bins as f64 / self.model.max_turn_bins().max(1) as f64).ceil() as u64;
         let steps = by_g.max(by_f).max(by_turn).max(1);
         let dist_mm = ((df + dg) * 1000.0).floor().max(0.0) as u64;
-        steps * c.step as u64 + dist_mm + turn_bins * c.turn as u64
+        (steps * c.step as u64 + dist_mm + turn_bins * c.turn as u64).min(UNREACHED as u64 - 1) as u32
     }
 
     fn is_goal(&self, f: &Foothold, g: &Foothold, prev: u8) -> bool {
@@ -280,37 +382,47 @@ impl<'a> Graph<'a> {
             && wrap(f.yaw - self.goal.pose.yaw).abs() <= self.goal.yaw_tolerance
     }
 
-    fn foothold(&mut self, key: FootKey) -> Result<i16, Reject> {
-        if let Some(r) = self.feet.get(&key) {
-            return *r;
+    /// The support height (mm) at `key`, or the kind of rejection (cached per foot key).
+    fn foothold(&mut self, key: FootKey) -> Result<i16, usize> {
+        if let Some(&r) = self.feet.get(&key.0) {
+            return if r >> 16 == 0 { Ok(r as u16 as i16) } else { Err((r >> 16) as usize - 1) };
         }
-        let (x, y, yaw) = self.world(&key);
-        let foot = if key.left { Foot::Left } else { Foot::Right };
+        let (x, y, yaw) = self.world(key);
+        let foot = if key.left() { Foot::Left } else { Foot::Right };
         let r = foothold_height(self.terrain, self.params, foot, x, y, yaw);
-        self.feet.insert(key, r);
-        r
+        self.feet.insert(key.0, pack_foothold(&r));
+        match r {
+            Ok(z) => Ok(z),
+            Err(e) => {
+                self.rejects.add(e);
+                Err(usize::MAX) // recorded with its details already
+            }
+        }
     }
 
     /// Expand node `id`: push `(successor, step cost)` into `out` (cleared first).
-    pub fn successors(&mut self, id: u32, out: &mut Vec<(u32, u64)>) {
+    pub fn successors(&mut self, id: u32, out: &mut Vec<(u32, u32)>) {
         out.clear();
         self.expansions += 1;
-        let node = self.nodes[id as usize].clone();
+        let (foot, z_mm) = {
+            let n = &self.nodes[id as usize];
+            (n.foot(), n.z_mm)
+        };
+        let hold = self.world_hold(foot, z_mm);
         let other = self.other_foot(id);
-        let f = node.key.foot;
-        let placing_left = !f.left;
+        let placing_left = !foot.left();
         let reach = self.model.max_reach();
         let near_goal =
-            (node.hold.x - self.goal.pose.x).hypot(node.hold.y - self.goal.pose.y) <= 2.0 * reach + self.goal.tolerance;
-        let clear_area = self.terrain.clearance(node.hold.x, node.hold.y)
-            >= reach + self.params.sole_radius() + self.params.clearance;
+            (hold.x - self.goal.pose.x).hypot(hold.y - self.goal.pose.y) <= 2.0 * reach + self.goal.tolerance;
+        let clear_area =
+            self.terrain.clearance(hold.x, hold.y) >= reach + self.params.sole_radius() + self.params.clearance;
         let (mut tried, mut valid) = (0usize, 0usize);
         let mut start = 0usize;
         for level in 0..4 {
             let end = self.model.set_end[level];
             for i in start..end {
                 tried += 1;
-                if self.try_step(&node, &other, placing_left, i, false, out) {
+                if self.try_step(foot, &hold, z_mm, &other, placing_left, i, false, out) {
                     valid += 1;
                 }
             }
@@ -321,7 +433,7 @@ impl<'a> Graph<'a> {
         }
         if !clear_area {
             for i in self.model.set_end[3]..self.model.placements.len() {
-                self.try_step(&node, &other, placing_left, i, true, out);
+                self.try_step(foot, &hold, z_mm, &other, placing_left, i, true, out);
             }
         }
     }
@@ -329,38 +441,39 @@ impl<'a> Graph<'a> {
     #[allow(clippy::too_many_arguments)]
     fn try_step(
         &mut self,
-        node: &Node,
+        f: FootKey,
+        support: &Foothold,
+        support_z: i16,
         other: &Foothold,
         placing_left: bool,
         i: usize,
         step_change: bool,
-        out: &mut Vec<(u32, u64)>,
+        out: &mut Vec<(u32, u32)>,
     ) -> bool {
-        let f = node.key.foot;
         let bins = self.model.heading_bins as i32;
-        let (dx, dy) = self.model.offset(placing_left, f.k as u32, i);
-        let dk = self.model.yaw_bins(placing_left, i);
-        let nk = FootKey {
-            family: f.family,
-            ix: f.ix + dx,
-            iy: f.iy + dy,
-            k: (f.k as i32 + dk).rem_euclid(bins) as u16,
-            left: placing_left,
-        };
         let n_placements = self.model.placements.len();
-        if !self.apart[((if placing_left { 0 } else { 1 }) * bins as usize + f.k as usize) * n_placements + i] {
+        if !self.apart[((if placing_left { 0 } else { 1 }) * bins as usize + f.k() as usize) * n_placements + i] {
             self.rejects.add(Reject::FeetOverlap);
             return false;
         }
+        let (dx, dy) = self.model.offset(placing_left, f.k() as u32, i);
+        let dk = self.model.yaw_bins(placing_left, i);
+        let nk = (f.k() as i32 + dk).rem_euclid(bins) as u16;
+        let Some(nk) = FootKey::new(f.family(), f.ix() + dx, f.iy() + dy, nk, placing_left) else {
+            self.rejects.add(Reject::OffMap { x: support.x, y: support.y });
+            return false;
+        };
         let z = match self.foothold(nk) {
             Ok(z) => z,
-            Err(r) => {
-                self.rejects.add(r);
+            Err(kind) => {
+                if kind != usize::MAX {
+                    self.rejects.add_again(kind);
+                }
                 return false;
             }
         };
         let tol = self.terrain.tol_mm as i32;
-        let rise = z as i32 - node.z_mm as i32;
+        let rise = z as i32 - support_z as i32;
         if step_change && rise.abs() <= tol {
             return false; // not a rejection: the placement simply does not apply here
         }
@@ -368,52 +481,50 @@ impl<'a> Graph<'a> {
             self.rejects.add(Reject::Rise { rise: rise as f64 / 1000.0 });
             return false;
         }
-        let (x, y, yaw) = self.world(&nk);
+        let hold = self.world_hold(nk, z);
+        let key = nk.state(i as u8);
         let g_z = crate::world::mm(other.z);
-        let high = match swing_clearance(self.terrain, self.params, (other.x, other.y), (x, y), z.max(g_z)) {
+        let high = match swing_clearance(self.terrain, self.params, (other.x, other.y), (hold.x, hold.y), z.max(g_z)) {
             Ok(h) => h,
             Err(r) => {
                 self.rejects.add(r);
                 return false;
             }
         };
-        let hold =
-            Foothold { foot: if placing_left { Foot::Left } else { Foot::Right }, x, y, z: z as f64 / 1000.0, yaw };
         let c = &self.options.costs;
-        let swing_mm = ((x - other.x).hypot(y - other.y) * 1000.0).round() as u64;
-        let clearance = self.terrain.clearance(x, y) - self.params.sole_radius();
+        let swing_mm = ((hold.x - other.x).hypot(hold.y - other.y) * 1000.0).round() as u32;
+        let clearance = self.terrain.clearance(hold.x, hold.y) - self.params.sole_radius();
         let near = if clearance < c.near_distance {
-            ((1.0 - clearance.max(0.0) / c.near_distance) * c.near_obstacle as f64).round() as u64
+            ((1.0 - clearance.max(0.0) / c.near_distance) * c.near_obstacle as f64).round() as u32
         } else {
             0
         };
-        let cost = c.step as u64
+        let cost = c.step
             + swing_mm
-            + c.turn as u64 * dk.unsigned_abs() as u64
-            + c.height_per_cm as u64 * (rise.unsigned_abs() as u64).div_ceil(10)
+            + c.turn * dk.unsigned_abs()
+            + c.height_per_cm * (rise.unsigned_abs()).div_ceil(10)
             + near;
-        let key = StateKey { foot: nk, prev: i as u8 };
-        let succ = match self.index.get(&key) {
-            Some(&s) => s,
+        let succ = match self.index.get(&key).copied() {
+            Some(s) if self.nodes[s as usize].h == UNREACHED => return true, // a known dead end
+            Some(s) => s,
             None => {
-                let h = self.h(&hold, &node.hold, i as u8);
-                if h == u64::MAX {
-                    return true; // valid but a dead end: no path to the goal from here
-                }
+                let h = self.h(&hold, support, i as u8);
                 let s = self.nodes.len() as u32;
-                let goal = self.is_goal(&hold, &node.hold, i as u8);
+                let goal = h != UNREACHED && self.is_goal(&hold, support, i as u8);
                 self.nodes.push(Node {
                     key,
-                    hold,
-                    z_mm: z,
-                    parent: NONE,
-                    g: u64::MAX,
+                    g: UNREACHED,
                     h,
-                    swing_high: high as f64 / 1000.0,
-                    goal,
+                    parent: NONE,
                     closed_in: 0,
+                    z_mm: z,
+                    swing_mm: high,
+                    goal,
                 });
                 self.index.insert(key, s);
+                if h == UNREACHED {
+                    return true; // valid but a dead end: no path to the goal from here
+                }
                 s
             }
         };
@@ -424,7 +535,7 @@ impl<'a> Graph<'a> {
     /// Whether a goal shot from `id` is worth trying: its stance midpoint within
     /// [`SHOT_RADIUS`] of the goal.
     pub fn near_goal_for_shot(&self, id: u32) -> bool {
-        let (f, g) = (self.nodes[id as usize].hold, self.other_foot(id));
+        let (f, g) = (self.hold(id), self.other_foot(id));
         let (mx, my) = ((f.x + g.x) / 2.0, (f.y + g.y) / 2.0);
         (mx - self.goal.pose.x).hypot(my - self.goal.pose.y) <= SHOT_RADIUS
     }
@@ -438,7 +549,7 @@ impl<'a> Graph<'a> {
             if n.parent == NONE {
                 break;
             }
-            out.push((n.hold, n.swing_high));
+            out.push((self.hold(cur), self.swing_high(cur)));
             cur = n.parent;
         }
         out.reverse();
@@ -448,8 +559,8 @@ impl<'a> Graph<'a> {
     /// Bytes held by the graph's nodes and indexes (approximate: capacities times entry sizes).
     pub fn memory_bytes(&self) -> usize {
         self.nodes.capacity() * std::mem::size_of::<Node>()
-            + self.index.capacity() * (std::mem::size_of::<(StateKey, u32)>() + 8)
-            + self.feet.capacity() * (std::mem::size_of::<(FootKey, Result<i16, Reject>)>() + 8)
+            + self.index.capacity() * (std::mem::size_of::<(u64, u32)>() + 1)
+            + self.feet.capacity() * (std::mem::size_of::<(u64, u32)>() + 1)
     }
 }
 
@@ -484,27 +595,27 @@ fn goal_shot(
     id: u32,
     iteration: u32,
     eps: f64,
-    open: &mut BinaryHeap<Reverse<(u64, u64, u32)>>,
+    open: &mut BinaryHeap<Reverse<(u64, u32, u32)>>,
     incons: &mut Vec<u32>,
-    succ: &mut Vec<(u32, u64)>,
-) -> Option<(u32, u64)> {
+    succ: &mut Vec<(u32, u32)>,
+) -> Option<(u32, u32)> {
     let targets = goal_targets(graph.model.nominal_width, graph.goal.pose);
     let mut visited: Vec<u32> = vec![id];
     let mut cur = id;
     for _ in 0..SHOT_STEPS {
         graph.successors(cur, succ);
         let g_cur = graph.nodes[cur as usize].g;
-        let mut best: Option<(f64, u32, u64)> = None;
+        let mut best: Option<(f64, u32, u32)> = None;
         for &(s, c) in succ.iter() {
             if visited.contains(&s) {
                 continue;
             }
-            let n = &graph.nodes[s as usize];
-            let t = targets[if n.hold.foot == Foot::Left { 0 } else { 1 }];
-            let metric = if n.goal {
+            let metric = if graph.nodes[s as usize].goal {
                 -1.0
             } else {
-                (n.hold.x - t[0]).hypot(n.hold.y - t[1]) + 0.1 * wrap(n.hold.yaw - graph.goal.pose.yaw).abs()
+                let hold = graph.hold(s);
+                let t = targets[if hold.foot == Foot::Left { 0 } else { 1 }];
+                (hold.x - t[0]).hypot(hold.y - t[1]) + 0.1 * wrap(hold.yaw - graph.goal.pose.yaw).abs()
             };
             if best.is_none_or(|(m, _, _)| metric < m) {
                 best = Some((metric, s, c));
@@ -520,7 +631,7 @@ fn goal_shot(
                 incons.push(s);
             } else {
                 let h = sn.h;
-                open.push(Reverse((ng.saturating_add((h as f64 * eps).floor() as u64), h, s)));
+                open.push(Reverse((f_key(ng, h, eps), h, s)));
             }
         }
         if graph.nodes[s as usize].goal {
@@ -530,6 +641,12 @@ fn goal_shot(
         cur = s;
     }
     None
+}
+
+/// The priority `g + ⌊ε·h⌋` of ARA*.
+#[inline]
+fn f_key(g: u32, h: u32, eps: f64) -> u64 {
+    g as u64 + (h as f64 * eps).floor() as u64
 }
 
 /// The goal ankle positions (left, right) of the goal pose, feet `width` apart.
@@ -548,6 +665,8 @@ pub struct Limits {
     /// Stop (to hand over to RRT) after this many expansions without a better best-h node,
     /// while no goal has been found.
     pub stagnation: Option<u64>,
+    /// Stop at the first plan found (the RRT's local searches), whatever its bound.
+    pub first_plan: bool,
 }
 
 impl Limits {
@@ -597,18 +716,18 @@ pub fn ara_star(graph: &mut Graph, roots: &[u32], limits: Limits, t0: Instant) -
     let opts = graph.options;
     let mut eps = opts.initial_epsilon.max(1.0);
     let mut best_goal: Option<u32> = None;
-    let mut goal_g = u64::MAX;
+    let mut goal_g = UNREACHED;
     let mut first_solution = None;
     let mut optimal_at = None;
     let mut closest = roots.first().copied().unwrap_or(0);
-    let mut closest_h = u64::MAX;
+    let mut closest_h = UNREACHED;
     let mut last_progress = graph.expansions;
-    let mut open: BinaryHeap<Reverse<(u64, u64, u32)>> = BinaryHeap::new();
+    let mut open: BinaryHeap<Reverse<(u64, u32, u32)>> = BinaryHeap::new();
     let mut incons: Vec<u32> = Vec::new();
     let mut succ = Vec::with_capacity(32);
     let mut iteration = 1u32;
     let mut completed_eps = f64::INFINITY;
-    let key = |g: u64, h: u64, eps: f64| -> u64 { g.saturating_add((h as f64 * eps).floor() as u64) };
+    let key = f_key;
     for &r in roots {
         graph.nodes[r as usize].g = 0;
         let h = graph.nodes[r as usize].h;
@@ -622,7 +741,7 @@ pub fn ara_star(graph: &mut Graph, roots: &[u32], limits: Limits, t0: Instant) -
                 stop = if best_goal.is_some() { Stop::Optimal } else { Stop::Exhausted };
                 break 'outer;
             };
-            if goal_g != u64::MAX && goal_g <= fk {
+            if goal_g != UNREACHED && (goal_g as u64 <= fk || limits.first_plan) {
                 break;
             }
             open.pop();
@@ -665,7 +784,7 @@ pub fn ara_star(graph: &mut Graph, roots: &[u32], limits: Limits, t0: Instant) -
             }
             graph.successors(id, &mut succ);
             for &(s, c) in &succ {
-                let ng = g + c;
+                let ng = g.saturating_add(c);
                 let sn = &mut graph.nodes[s as usize];
                 if ng < sn.g {
                     sn.g = ng;
@@ -722,10 +841,10 @@ pub fn ara_star(graph: &mut Graph, roots: &[u32], limits: Limits, t0: Instant) -
                 .chain(incons.iter().copied())
                 .map(|id| {
                     let n = &graph.nodes[id as usize];
-                    n.g.saturating_add(n.h)
+                    n.g as u64 + n.h as u64
                 })
                 .min()
-                .unwrap_or(goal_g);
+                .unwrap_or(goal_g as u64);
             (goal_g as f64 / lower.max(1) as f64).max(1.0).min(completed_eps)
         }
     };
