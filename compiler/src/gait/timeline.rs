@@ -305,8 +305,9 @@ const SWING_TOE_DOWN: f64 = 0.35;
 /// Normalised swing time at which the swing foot reaches its apex height (the apex is held until
 /// 1 − `APEX_START`); the toe-down pitch peaks there.
 const APEX_START: f64 = 0.35;
-/// Fraction of the swing an obstacle step spends rising before the foot moves forward.
-const OBSTACLE_RISE: f64 = 0.15;
+/// Fraction of the swing an obstacle step spends rising before the foot moves forward (and
+/// descending after it stops).
+const OBSTACLE_RISE: f64 = 0.125;
 
 /// Toe-off sole pitch: the heel-strike pitch, raised when the trailing foot starts further behind
 /// the stance foot than in Tab. 1 (`trail`, m). There a straight leg would need more hip extension
@@ -526,13 +527,14 @@ pub fn build(plan: &MotionPlan, gaits: &[&Gait], sole: &SoleGeometry, dt: f64) -
                     if b - a > 1e-6 { (-a / (b - a)).clamp(0.0, 1.0) } else { 0.5 }
                 };
                 let level_at = minimum_jerk_time_at(pass).clamp(0.35, 0.65);
-                // Over an obstacle higher than both surfaces (its edge may be just ahead of the toe)
-                // the foot rises before it moves forward.
-                let t_go =
-                    if *obstacle_height > from.z.max(to.z) + 1e-3 { t_lift + OBSTACLE_RISE * tt } else { t_lift };
+                // Over an obstacle higher than both surfaces (its edges may be just ahead of the toe
+                // and just behind the heel) the foot rises before it moves forward and is over its
+                // foothold before it comes down.
+                let hold = if *obstacle_height > from.z.max(to.z) + 1e-3 { OBSTACLE_RISE * tt } else { 0.0 };
+                let (t_go, t_stop) = (t_lift + hold, t_land - hold);
                 let path = [
-                    Curve::rest_through(&[(t_go, lift_ankle[0]), (t_land, land_ankle[0])]),
-                    Curve::rest_through(&[(t_go, lift_ankle[1]), (t_land, land_ankle[1])]),
+                    Curve::rest_through(&[(t_go, lift_ankle[0]), (t_stop, land_ankle[0])]),
+                    Curve::rest_through(&[(t_go, lift_ankle[1]), (t_stop, land_ankle[1])]),
                     Curve::rest_through(&[
                         (t_lift, lift_ankle[2]),
                         (t_lift + APEX_START * tt, apex),
