@@ -58,7 +58,7 @@ fn exhaustive(
             continue;
         }
         dist[id as usize] = d;
-        if g.nodes[id as usize].goal {
+        if g.nodes[id as usize].goal() {
             return Some(d);
         }
         g.successors(id, &mut succ);

@@ -21,7 +21,7 @@
 use super::heuristic::DistanceToGoal;
 use super::model::{TransitionModel, escalate};
 use super::params::{FootstepParams, PlanOptions};
-use super::validity::{Reject, SoleRect, foothold_height, soles_too_close, swing_clearance};
+use super::validity::{Reject, SoleRect, foothold_height, foothold_height_exact, soles_too_close, swing_clearance};
 use crate::plan::Foothold;
 use crate::world::terrain::Terrain;
 use language::ir::{Foot, Pose2};
@@ -108,30 +108,150 @@ impl FootKey {
     }
 }
 
-/// One search state, 32 bytes: the support foot `F` as a packed lattice key (its world pose is
-/// recomputed from the key, see [`Graph::hold`]), the placement that put it down, costs and
-/// links. The swing foot `G` is the parent's support (or the root's start foot).
+/// One search state, 24 bytes: the support foot `F` as a packed lattice key (its world pose is
+/// recomputed from the key, see [`Graph::hold`]) with the placement that put it down, costs and
+/// links. The swing foot `G` is the parent's support (or the root's start foot); the swing's
+/// highest terrain is recomputed for the few states of a returned path.
 #[derive(Clone, Debug)]
 pub struct Node {
-    key: u64,
+    key_lo: u32,
+    /// Key bits 32..60, and the goal flag in bit 31.
+    key_hi: u32,
     pub g: u32,
     pub h: u32,
     pub parent: u32,
-    closed_in: u32,
     /// Support height of `F` (mm).
     pub z_mm: i16,
-    /// Highest terrain under the swing that put `F` down (mm).
-    swing_mm: i16,
-    pub goal: bool,
+    closed_in: u16,
 }
 
 impl Node {
+    fn new(key: u64, goal: bool, h: u32, z_mm: i16) -> Node {
+        Node {
+            key_lo: key as u32,
+            key_hi: (key >> 32) as u32 | ((goal as u32) << 31),
+            g: UNREACHED,
+            h,
+            parent: NONE,
+            z_mm,
+            closed_in: 0,
+        }
+    }
+    /// The state key (foot key and placement).
+    #[inline]
+    pub fn key(&self) -> u64 {
+        self.key_lo as u64 | (((self.key_hi & 0x7fff_ffff) as u64) << 32)
+    }
+    #[inline]
     pub fn foot(&self) -> FootKey {
-        FootKey(self.key & ((1 << 52) - 1))
+        FootKey(self.key() & ((1 << 52) - 1))
     }
     /// The placement that put `F` down ([`ROOT`] for a root).
     pub fn prev(&self) -> u8 {
-        (self.key >> 52) as u8
+        (self.key() >> 52) as u8
+    }
+    /// Whether this state is in the goal region (feet side by side there).
+    #[inline]
+    pub fn goal(&self) -> bool {
+        self.key_hi >> 31 == 1
+    }
+}
+
+/// Nodes in fixed chunks: growing never copies (no doubling peak), ids stay `u32`.
+#[derive(Default)]
+pub struct Nodes {
+    chunks: Vec<Vec<Node>>,
+    len: usize,
+}
+
+const CHUNK_BITS: usize = 14;
+const CHUNK: usize = 1 << CHUNK_BITS;
+
+impl Nodes {
+    pub fn len(&self) -> usize {
+        self.len
+    }
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+    fn push(&mut self, n: Node) {
+        if self.len.is_multiple_of(CHUNK) {
+            self.chunks.push(Vec::with_capacity(CHUNK));
+        }
+        self.chunks.last_mut().expect("a chunk").push(n);
+        self.len += 1;
+    }
+    fn bytes(&self) -> usize {
+        self.chunks.len() * CHUNK * std::mem::size_of::<Node>()
+    }
+}
+
+impl std::ops::Index<usize> for Nodes {
+    type Output = Node;
+    #[inline]
+    fn index(&self, i: usize) -> &Node {
+        &self.chunks[i >> CHUNK_BITS][i & (CHUNK - 1)]
+    }
+}
+
+impl std::ops::IndexMut<usize> for Nodes {
+    #[inline]
+    fn index_mut(&mut self, i: usize) -> &mut Node {
+        &mut self.chunks[i >> CHUNK_BITS][i & (CHUNK - 1)]
+    }
+}
+
+/// State key → node id: open addressing over `u32` ids (4 bytes a slot, load ≤ 1/2), the keys
+/// read from the nodes themselves.
+#[derive(Default)]
+struct StateIndex {
+    slots: Vec<u32>,
+    len: usize,
+}
+
+impl StateIndex {
+    #[inline]
+    fn home(key: u64, mask: usize) -> usize {
+        (key.wrapping_mul(0x9e37_79b9_7f4a_7c15) >> 32) as usize & mask
+    }
+    #[inline]
+    fn get(&self, key: u64, nodes: &Nodes) -> Option<u32> {
+        if self.slots.is_empty() {
+            return None;
+        }
+        let mask = self.slots.len() - 1;
+        let mut i = StateIndex::home(key, mask);
+        loop {
+            let s = self.slots[i];
+            if s == NONE {
+                return None;
+            }
+            if nodes[s as usize].key() == key {
+                return Some(s);
+            }
+            i = (i + 1) & mask;
+        }
+    }
+    fn insert(&mut self, key: u64, id: u32, nodes: &Nodes) {
+        if (self.len + 1) * 2 > self.slots.len() {
+            let old = std::mem::take(&mut self.slots);
+            self.slots = vec![NONE; (old.len() * 2).max(1024)];
+            let mask = self.slots.len() - 1;
+            for s in old.into_iter().filter(|&s| s != NONE) {
+                let mut i = StateIndex::home(nodes[s as usize].key(), mask);
+                while self.slots[i] != NONE {
+                    i = (i + 1) & mask;
+                }
+                self.slots[i] = s;
+            }
+        }
+        let mask = self.slots.len() - 1;
+        let mut i = StateIndex::home(key, mask);
+        while self.slots[i] != NONE {
+            i = (i + 1) & mask;
+        }
+        self.slots[i] = id;
+        self.len += 1;
     }
 }
 
@@ -207,9 +327,10 @@ pub struct Graph<'a> {
     pub heuristic: &'a DistanceToGoal,
     pub goal: Goal,
     frames: Vec<Frame>,
-    pub nodes: Vec<Node>,
-    index: FxMap<u64, u32>,
-    /// Foothold validity by foot key ([`pack_foothold`]).
+    pub nodes: Nodes,
+    index: StateIndex,
+    /// Foothold validity by foot key ([`pack_foothold`]), for the footholds the terrain
+    /// windows could not decide.
     feet: FxMap<u64, u32>,
     /// `[side][heading][placement]`: the two soles keep their gap.
     apart: Vec<bool>,
@@ -254,8 +375,8 @@ impl<'a> Graph<'a> {
             heuristic,
             goal,
             frames: Vec::new(),
-            nodes: Vec::new(),
-            index: FxMap::default(),
+            nodes: Nodes::default(),
+            index: StateIndex::default(),
             feet: FxMap::default(),
             apart,
             root_other: Vec::new(),
@@ -279,8 +400,8 @@ impl<'a> Graph<'a> {
             heuristic,
             goal,
             frames: Vec::new(),
-            nodes: Vec::new(),
-            index: FxMap::default(),
+            nodes: Nodes::default(),
+            index: StateIndex::default(),
             feet: FxMap::default(),
             apart: self.apart.clone(),
             root_other: Vec::new(),
@@ -306,8 +427,8 @@ impl<'a> Graph<'a> {
         let hold = self.world_hold(foot, z);
         let id = self.nodes.len() as u32;
         let h = self.h(&hold, &other, ROOT);
-        self.nodes.push(Node { key, g: UNREACHED, h, parent: NONE, closed_in: 0, z_mm: z, swing_mm: z, goal: false });
-        self.index.insert(key, id);
+        self.nodes.push(Node::new(key, false, h, z));
+        self.index.insert(key, id, &self.nodes);
         Ok(id)
     }
 
@@ -335,9 +456,22 @@ impl<'a> Graph<'a> {
         self.world_hold(n.foot(), n.z_mm)
     }
 
-    /// Highest terrain under the swing that put node `id`'s support down (world z, m).
+    /// Highest terrain under the swing that put node `id`'s support down (world z, m): the
+    /// support's own height for a root.
     pub fn swing_high(&self, id: u32) -> f64 {
-        self.nodes[id as usize].swing_mm as f64 / 1000.0
+        let n = &self.nodes[id as usize];
+        if n.parent == NONE {
+            return n.z_mm as f64 / 1000.0;
+        }
+        let (hold, from) = (self.hold(id), self.other_foot_of_parent(id));
+        let top = n.z_mm.max(crate::world::mm(from.z));
+        let high = swing_clearance(self.terrain, self.params, (from.x, from.y), (hold.x, hold.y), top).unwrap_or(top);
+        high as f64 / 1000.0
+    }
+
+    /// Where the foot that landed at node `id` swung from: its parent's other foot.
+    fn other_foot_of_parent(&self, id: u32) -> Foothold {
+        self.other_foot(self.nodes[id as usize].parent)
     }
 
     /// The other foot `G` of a node (its parent's support, or the root's start foot).
@@ -382,14 +516,18 @@ impl<'a> Graph<'a> {
             && wrap(f.yaw - self.goal.pose.yaw).abs() <= self.goal.yaw_tolerance
     }
 
-    /// The support height (mm) at `key`, or the kind of rejection (cached per foot key).
+    /// The support height (mm) at `key`, or the kind of rejection (the cell-by-cell checks are
+    /// cached per foot key).
     fn foothold(&mut self, key: FootKey) -> Result<i16, usize> {
+        let (x, y, yaw) = self.world(key);
+        if let Some(z) = self.terrain.flat_window(x, y) {
+            return Ok(z);
+        }
         if let Some(&r) = self.feet.get(&key.0) {
             return if r >> 16 == 0 { Ok(r as u16 as i16) } else { Err((r >> 16) as usize - 1) };
         }
-        let (x, y, yaw) = self.world(key);
         let foot = if key.left() { Foot::Left } else { Foot::Right };
-        let r = foothold_height(self.terrain, self.params, foot, x, y, yaw);
+        let r = foothold_height_exact(self.terrain, self.params, &SoleRect::new(self.params, foot, x, y, yaw));
         self.feet.insert(key.0, pack_foothold(&r));
         match r {
             Ok(z) => Ok(z),
@@ -484,13 +622,10 @@ impl<'a> Graph<'a> {
         let hold = self.world_hold(nk, z);
         let key = nk.state(i as u8);
         let g_z = crate::world::mm(other.z);
-        let high = match swing_clearance(self.terrain, self.params, (other.x, other.y), (hold.x, hold.y), z.max(g_z)) {
-            Ok(h) => h,
-            Err(r) => {
-                self.rejects.add(r);
-                return false;
-            }
-        };
+        if let Err(r) = swing_clearance(self.terrain, self.params, (other.x, other.y), (hold.x, hold.y), z.max(g_z)) {
+            self.rejects.add(r);
+            return false;
+        }
         let c = &self.options.costs;
         let swing_mm = ((hold.x - other.x).hypot(hold.y - other.y) * 1000.0).round() as u32;
         let clearance = self.terrain.clearance(hold.x, hold.y) - self.params.sole_radius();
@@ -504,24 +639,15 @@ impl<'a> Graph<'a> {
             + c.turn * dk.unsigned_abs()
             + c.height_per_cm * (rise.unsigned_abs()).div_ceil(10)
             + near;
-        let succ = match self.index.get(&key).copied() {
+        let succ = match self.index.get(key, &self.nodes) {
             Some(s) if self.nodes[s as usize].h == UNREACHED => return true, // a known dead end
             Some(s) => s,
             None => {
                 let h = self.h(&hold, support, i as u8);
                 let s = self.nodes.len() as u32;
                 let goal = h != UNREACHED && self.is_goal(&hold, support, i as u8);
-                self.nodes.push(Node {
-                    key,
-                    g: UNREACHED,
-                    h,
-                    parent: NONE,
-                    closed_in: 0,
-                    z_mm: z,
-                    swing_mm: high,
-                    goal,
-                });
-                self.index.insert(key, s);
+                self.nodes.push(Node::new(key, goal, h, z));
+                self.index.insert(key, s, &self.nodes);
                 if h == UNREACHED {
                     return true; // valid but a dead end: no path to the goal from here
                 }
@@ -558,9 +684,7 @@ impl<'a> Graph<'a> {
 
     /// Bytes held by the graph's nodes and indexes (approximate: capacities times entry sizes).
     pub fn memory_bytes(&self) -> usize {
-        self.nodes.capacity() * std::mem::size_of::<Node>()
-            + self.index.capacity() * (std::mem::size_of::<(u64, u32)>() + 1)
-            + self.feet.capacity() * (std::mem::size_of::<(u64, u32)>() + 1)
+        self.nodes.bytes() + self.index.slots.len() * 4 + self.feet.capacity() * (std::mem::size_of::<(u64, u32)>() + 1)
     }
 }
 
@@ -593,9 +717,9 @@ const SHOT_STEPS: usize = 24;
 fn goal_shot(
     graph: &mut Graph,
     id: u32,
-    iteration: u32,
+    iteration: u16,
     eps: f64,
-    open: &mut BinaryHeap<Reverse<(u64, u32, u32)>>,
+    open: &mut BinaryHeap<Reverse<(u32, u32, u32)>>,
     incons: &mut Vec<u32>,
     succ: &mut Vec<(u32, u32)>,
 ) -> Option<(u32, u32)> {
@@ -610,7 +734,7 @@ fn goal_shot(
             if visited.contains(&s) {
                 continue;
             }
-            let metric = if graph.nodes[s as usize].goal {
+            let metric = if graph.nodes[s as usize].goal() {
                 -1.0
             } else {
                 let hold = graph.hold(s);
@@ -634,7 +758,7 @@ fn goal_shot(
                 open.push(Reverse((f_key(ng, h, eps), h, s)));
             }
         }
-        if graph.nodes[s as usize].goal {
+        if graph.nodes[s as usize].goal() {
             return Some((s, graph.nodes[s as usize].g));
         }
         visited.push(s);
@@ -645,8 +769,8 @@ fn goal_shot(
 
 /// The priority `g + ⌊ε·h⌋` of ARA*.
 #[inline]
-fn f_key(g: u32, h: u32, eps: f64) -> u64 {
-    g as u64 + (h as f64 * eps).floor() as u64
+fn f_key(g: u32, h: u32, eps: f64) -> u32 {
+    (g as u64 + (h as f64 * eps).floor() as u64).min(u32::MAX as u64) as u32
 }
 
 /// The goal ankle positions (left, right) of the goal pose, feet `width` apart.
@@ -722,10 +846,10 @@ pub fn ara_star(graph: &mut Graph, roots: &[u32], limits: Limits, t0: Instant) -
     let mut closest = roots.first().copied().unwrap_or(0);
     let mut closest_h = UNREACHED;
     let mut last_progress = graph.expansions;
-    let mut open: BinaryHeap<Reverse<(u64, u32, u32)>> = BinaryHeap::new();
+    let mut open: BinaryHeap<Reverse<(u32, u32, u32)>> = BinaryHeap::new();
     let mut incons: Vec<u32> = Vec::new();
     let mut succ = Vec::with_capacity(32);
-    let mut iteration = 1u32;
+    let mut iteration = 1u16;
     let mut completed_eps = f64::INFINITY;
     let key = f_key;
     for &r in roots {
@@ -741,7 +865,7 @@ pub fn ara_star(graph: &mut Graph, roots: &[u32], limits: Limits, t0: Instant) -
                 stop = if best_goal.is_some() { Stop::Optimal } else { Stop::Exhausted };
                 break 'outer;
             };
-            if goal_g != UNREACHED && (goal_g as u64 <= fk || limits.first_plan) {
+            if goal_g != UNREACHED && (goal_g <= fk || limits.first_plan) {
                 break;
             }
             open.pop();
@@ -789,7 +913,7 @@ pub fn ara_star(graph: &mut Graph, roots: &[u32], limits: Limits, t0: Instant) -
                 if ng < sn.g {
                     sn.g = ng;
                     sn.parent = id;
-                    if sn.goal && ng < goal_g {
+                    if sn.goal() && ng < goal_g {
                         goal_g = ng;
                         best_goal = Some(s);
                         if first_solution.is_none() {
@@ -817,7 +941,7 @@ pub fn ara_star(graph: &mut Graph, roots: &[u32], limits: Limits, t0: Instant) -
         }
         // Next round: lower ε, merge INCONS into OPEN, re-key, reopen every node.
         eps = (eps - opts.epsilon_step).max(1.0);
-        if eps < 1.05 {
+        if eps < 1.05 || iteration >= u16::MAX - 1 {
             eps = 1.0;
         }
         iteration += 1;
