@@ -22,6 +22,15 @@ fn main() {
     let model = Model::thbip2().expect("robot");
     let schedule = CycleSchedule::from_config(&model.config);
     let threads: usize = std::env::var("GAIT_THREADS").ok().and_then(|v| v.parse().ok()).unwrap_or(0);
+    // `GAIT_PROFILE=STEPS`: one generation + verification of a STEPS-step walk and nothing else (for
+    // `valgrind --tool=callgrind`, whose instruction counts the shared machine's load does not move).
+    if let Some(steps) = std::env::var("GAIT_PROFILE").ok().and_then(|v| v.parse::<usize>().ok()) {
+        let fx = straight_walk(steps, 0.16, tab1);
+        let (tl, motion) = pipeline::generate_with_threads(&model, &fx.mission, &fx.plan, threads).expect("generates");
+        let (_report, diags) = verify::verify(&model, &fx.mission, &tl, &motion, &schedule, &|_, _| 0.0);
+        println!("{} samples, {} passes, {} diagnostics", motion.len(), motion.tracking_history.len(), diags.len());
+        return;
+    }
     println!("worker threads: {}", compiler::gait::whole_body::worker_threads(threads));
     println!("gait + IK + multibody correction + verification, Tab. 1 straight walk (median of runs)");
     println!(

@@ -16,6 +16,7 @@ fn threaded_generation_is_identical_to_single_threaded() {
         let (_, many) = generate_with_threads(&model, &fx.mission, &fx.plan, threads).expect("generates");
         assert_eq!(one.len(), many.len());
         assert_eq!(one.tracking_history, many.tracking_history, "{threads} threads");
+        assert_eq!(one.coarse_history, many.coarse_history, "{threads} threads");
         for k in 0..one.len() {
             assert_eq!(one.q[k], many.q[k], "q at sample {k}, {threads} threads");
             assert_eq!(one.qd[k], many.qd[k], "qd at sample {k}, {threads} threads");

@@ -23,6 +23,8 @@ use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 pub const TRACKING_TOLERANCE: f64 = 0.001;
 /// Largest number of multibody correction passes.
 pub const MAX_CORRECTIONS: usize = 8;
+/// Sample stride of the coarse correction passes (4 × 5 ms = 20 ms).
+pub const COARSE_STRIDE: usize = 4;
 /// Preview horizon (s).
 pub const PREVIEW_TIME: f64 = 1.6;
 /// Arm swing gain (rad of shoulder pitch per m of fore-aft foot separation in the pelvis frame).
@@ -44,8 +46,11 @@ pub struct Motion {
     pub zmp_ref: Vec<[f64; 2]>,
     /// Feet of the timeline per sample (left, right).
     pub feet: Vec<[FootState; 2]>,
-    /// Max |multibody − reference| after each correction pass (m), first entry: no correction.
+    /// Max |multibody − reference| after each full-rate pass (m), after the coarse passes.
     pub tracking_history: Vec<f64>,
+    /// Max |multibody − reference| at the coarse samples after each coarse pass (m), first entry:
+    /// no correction.
+    pub coarse_history: Vec<f64>,
     /// Per sample, the full Newton–Euler joint torques and contact wrenches of this motion
     /// ([`robot::support_wrenches`] after [`robot::rnea`]), from the same pass as `zmp`, so the
     /// verifier does not recompute them. Whoever edits `q`, `qd` or `qdd` must clear it (the
@@ -183,6 +188,7 @@ pub fn generate(model: &Model, tl: &Timeline, options: &WholeBodyOptions) -> Res
     track(&gains, &rx, rx[0], &mut cx);
     track(&gains, &ry, ry[0], &mut cy);
 
+    let feet: Vec<[FootState; 2]> = (0..n).map(|k| tl.feet(tl.time(k))).collect();
     let mut m = Motion {
         dt,
         base: Vec::with_capacity(n),
@@ -194,8 +200,10 @@ pub fn generate(model: &Model, tl: &Timeline, options: &WholeBodyOptions) -> Res
         com: vec![Vector3::zeros(); n],
         zmp: vec![[0.0; 2]; n],
         zmp_ref: rx.iter().zip(&ry).map(|(&x, &y)| [x, y]).collect(),
-        feet: (0..n).map(|k| tl.feet(tl.time(k))).collect(),
+        // Filled at the end; the passes read `feet`.
+        feet: Vec::new(),
         tracking_history: Vec::new(),
+        coarse_history: Vec::new(),
         dynamics: Vec::new(),
     };
     // Pelvis yaw: mean of the feet's yaws, unwrapped along the motion.
@@ -216,7 +224,7 @@ pub fn generate(model: &Model, tl: &Timeline, options: &WholeBodyOptions) -> Res
     ];
     let mut yaw = Vec::with_capacity(n);
     let mut prev = 0.0;
-    for (k, f) in m.feet.iter().enumerate() {
+    for (k, f) in feet.iter().enumerate() {
         let l = if k == 0 { f[0].yaw } else { unwrap_near(prev, f[0].yaw) };
         let r = unwrap_near(l, f[1].yaw);
         let y = (l + r) / 2.0;
@@ -234,7 +242,7 @@ pub fn generate(model: &Model, tl: &Timeline, options: &WholeBodyOptions) -> Res
             .collect();
         let nominal: Vec<f64> = ground.iter().map(|g| pelvis0.z + g.p).collect();
         let mut needed = Vec::with_capacity(n);
-        crouch_needed(model, &m.feet, &planned, &yaw, &nominal, &mut needed);
+        crouch_needed(model, &feet, &planned, &yaw, &nominal, &mut needed);
         Timeline::sample_scalar(&crouch_knots(tl, &needed), dt, n, &mut crouch);
     }
     // Correction added to the CoM plan (m), per axis.
@@ -244,36 +252,101 @@ pub fn generate(model: &Model, tl: &Timeline, options: &WholeBodyOptions) -> Res
     let mut ey = vec![0.0; n];
     let mut dx = AxisTrajectory::default();
     let mut dy = AxisTrajectory::default();
+    // The pelvis and joints of sample `k` for the current correction.
+    let pose_at = |k: usize, corr_x: &[f64], corr_y: &[f64]| -> Result<(Isometry3<f64>, [f64; NQ]), IkFailure> {
+        let rot = UnitQuaternion::from_euler_angles(0.0, 0.0, yaw[k]);
+        let off = rot * com_offset;
+        // Pelvis at the planned CoM minus the standing offset; the corrections are in ZMP terms and
+        // the pelvis moves the CoM by only `gain` per metre (the stance leg stays put).
+        let bx = cx.pos[k] - off.x + corr_x[k] / gain;
+        let by = cy.pos[k] - off.y + corr_y[k] / gain;
+        let bz = pelvis0.z + ground[k].p - crouch[k].p;
+        let base = Isometry3::from_parts(Translation3::new(bx, by, bz), rot);
+        let feet = &feet[k];
+        let q = whole_body_ik(model, &base, feet, arms[k]).map_err(|(foot, message)| {
+            let leg = model.leg(foot);
+            let hip = base * nalgebra::Point3::from(leg.hip);
+            let a = feet[foot_slot(foot)].ankle;
+            IkFailure {
+                sample: k,
+                foot,
+                message,
+                distance: (Vector3::new(a[0], a[1], a[2]) - hip.coords).norm(),
+                reach: leg.thigh + leg.shank,
+            }
+        })?;
+        Ok((base, q))
+    };
+
+    // Coarse passes: the same correction on every COARSE_STRIDE-th sample (IK there, velocities and
+    // accelerations by central differences on that grid, multibody ZMP by Newton–Euler), the error
+    // interpolated linearly in between. They bring the correction most of the way at a fraction of
+    // the cost; the full-rate passes below then start from it, and only those make the motion.
+    let coarse: Vec<usize> = (0..n).step_by(COARSE_STRIDE).collect();
+    if n >= 8 * COARSE_STRIDE {
+        let mut poses = vec![(Isometry3::identity(), [0.0; NQ]); coarse.len()];
+        let mut zmps = vec![[0.0; 2]; coarse.len()];
+        let mut best = f64::INFINITY;
+        let mut saved = (corr_x.clone(), corr_y.clone());
+        for _ in 0..MAX_CORRECTIONS {
+            {
+                let (cxr, cyr) = (&corr_x, &corr_y);
+                par_fill(model, &mut poses, threads, &|j, _| pose_at(coarse[j], cxr, cyr))?;
+            }
+            let h = COARSE_STRIDE as f64 * dt;
+            let last = coarse.len() - 1;
+            let (poses_r, feet) = (&poses, &feet);
+            par_fill(model, &mut zmps, threads, &|j, data| -> Result<_, ()> {
+                let (p, c, nx) = (&poses_r[j.saturating_sub(1)], &poses_r[j], &poses_r[(j + 1).min(last)]);
+                let (cfg, v, a) = differentiate_sample([p, c, nx], h);
+                Ok(multibody_zmp(model, data, &cfg, &v, &a, &feet[coarse[j]]).0)
+            })
+            .expect("infallible");
+            let mut worst: f64 = 0.0;
+            for (j, &k) in coarse.iter().enumerate() {
+                let e = [m.zmp_ref[k][0] - zmps[j][0], m.zmp_ref[k][1] - zmps[j][1]];
+                worst = worst.max(e[0].hypot(e[1]));
+                // Linear in between coarse samples, held after the last one.
+                let end = coarse.get(j + 1).copied().unwrap_or(n);
+                for i in k..end {
+                    let (ex1, ey1) = match coarse.get(j + 1) {
+                        Some(&k1) => {
+                            let r = m.zmp_ref[k1];
+                            let s = (i - k) as f64 / (k1 - k) as f64;
+                            let e1 = [r[0] - zmps[j + 1][0], r[1] - zmps[j + 1][1]];
+                            (e[0] + s * (e1[0] - e[0]), e[1] + s * (e1[1] - e[1]))
+                        }
+                        None => (e[0], e[1]),
+                    };
+                    ex[i] = ex1;
+                    ey[i] = ey1;
+                }
+            }
+            m.coarse_history.push(worst);
+            if worst > best {
+                // Worse: back to the previous correction, and on to the full-rate passes.
+                (corr_x, corr_y) = saved;
+                break;
+            }
+            let plateau = worst > 0.8 * best;
+            best = worst;
+            if worst <= TRACKING_TOLERANCE || plateau {
+                break;
+            }
+            saved.0.clone_from(&corr_x);
+            saved.1.clone_from(&corr_y);
+            apply_correction(&gains, dt, &mut ex, &mut ey, &mut dx, &mut dy, &mut corr_x, &mut corr_y);
+        }
+    }
+
     let mut best = f64::INFINITY;
     // The best motion so far (restored if a pass makes things worse, instead of regenerating it).
     let mut snapshot: Option<Motion> = None;
     for pass in 0..=MAX_CORRECTIONS {
-        let feet = &m.feet;
-        let (yaw_r, cx_r, cy_r, arms) = (&yaw, &corr_x, &corr_y, &arms);
-        let (cxp, cyp) = (&cx.pos, &cy.pos);
-        par_fill(model, &mut pose_out, threads, &|k, _data| {
-            let rot = UnitQuaternion::from_euler_angles(0.0, 0.0, yaw_r[k]);
-            let off = rot * com_offset;
-            // Pelvis at the planned CoM minus the standing offset; the corrections are in ZMP terms and
-            // the pelvis moves the CoM by only `gain` per metre (the stance leg stays put).
-            let bx = cxp[k] - off.x + cx_r[k] / gain;
-            let by = cyp[k] - off.y + cy_r[k] / gain;
-            let bz = pelvis0.z + ground[k].p - crouch[k].p;
-            let base = Isometry3::from_parts(Translation3::new(bx, by, bz), rot);
-            let q = whole_body_ik(model, &base, &feet[k], arms[k]).map_err(|(foot, message)| {
-                let leg = model.leg(foot);
-                let hip = base * nalgebra::Point3::from(leg.hip);
-                let a = feet[k][foot_slot(foot)].ankle;
-                IkFailure {
-                    sample: k,
-                    foot,
-                    message,
-                    distance: (Vector3::new(a[0], a[1], a[2]) - hip.coords).norm(),
-                    reach: leg.thigh + leg.shank,
-                }
-            })?;
-            Ok((base, q))
-        })?;
+        {
+            let (cxr, cyr) = (&corr_x, &corr_y);
+            par_fill(model, &mut pose_out, threads, &|k, _| pose_at(k, cxr, cyr))?;
+        }
         m.base.clear();
         m.q.clear();
         m.base.extend(pose_out.iter().map(|p| p.0));
@@ -284,7 +357,7 @@ pub fn generate(model: &Model, tl: &Timeline, options: &WholeBodyOptions) -> Res
         par_fill(model, &mut dyn_out, threads, &|k, data| -> Result<_, ()> {
             let cfg = mm.config(k);
             robot::rnea(model, data, &cfg, &mm.velocity(k), &mm.acceleration(k));
-            let surface = support_surface(&mm.feet[k]);
+            let surface = support_surface(&feet[k]);
             let com = data.com_total;
             // No vertical load cannot happen while walking (|a_z| ≪ g); fall back to the CoM projection.
             let zmp =
@@ -310,8 +383,10 @@ pub fn generate(model: &Model, tl: &Timeline, options: &WholeBodyOptions) -> Res
             // The last correction made things worse: keep the previous motion and stop.
             if let Some(prev) = snapshot.take() {
                 let history = std::mem::take(&mut m.tracking_history);
+                let coarse_history = std::mem::take(&mut m.coarse_history);
                 m = prev;
                 m.tracking_history = history;
+                m.coarse_history = coarse_history;
             }
             break;
         }
@@ -326,37 +401,9 @@ pub fn generate(model: &Model, tl: &Timeline, options: &WholeBodyOptions) -> Res
             Some(s) => s.clone_from(&m),
             None => snapshot = Some(m.clone()),
         }
-        // Near the ends the robot stands still and the preview cannot act before t = 0: errors
-        // there (clamped differences, the correction's own start) are not corrected; the error
-        // is held at its value half a second in (a static offset, removed by a shift).
-        let edge = ((0.5 / dt) as usize).min(n / 2);
-        for k in 0..edge {
-            ex[k] = ex[edge];
-            ey[k] = ey[edge];
-            ex[n - 1 - k] = ex[n - 1 - edge];
-            ey[n - 1 - k] = ey[n - 1 - edge];
-        }
-        // The correction starts at rest at the initial (static) error: the robot stands still at
-        // t = 0, so a static offset is removed by a shift, not by a transient it cannot make.
-        track(&gains, &ex, ex[0], &mut dx);
-        track(&gains, &ey, ey[0], &mut dy);
-        // The robot stands still before t = 0 and after the end: blend the correction into its end
-        // values with a C² smoothstep so the motion starts and ends exactly at rest.
-        let blend = ((0.5 / dt) as usize).min(n / 2);
-        for axis in [&mut dx.pos, &mut dy.pos] {
-            let (first, last) = (axis[0], axis[n - 1]);
-            for k in 0..blend {
-                let s = k as f64 / blend as f64;
-                let w = s * s * s * (10.0 - 15.0 * s + 6.0 * s * s);
-                axis[k] = first + w * (axis[k] - first);
-                axis[n - 1 - k] = last + w * (axis[n - 1 - k] - last);
-            }
-        }
-        for k in 0..n {
-            corr_x[k] += dx.pos[k];
-            corr_y[k] += dy.pos[k];
-        }
+        apply_correction(&gains, dt, &mut ex, &mut ey, &mut dx, &mut dy, &mut corr_x, &mut corr_y);
     }
+    m.feet = feet;
     Ok(m)
 }
 
@@ -436,6 +483,75 @@ pub fn crouch_knots(tl: &Timeline, needed: &[f64]) -> Vec<(f64, f64)> {
         }
     }
     times.into_iter().zip(value).collect()
+}
+
+/// One multibody correction: the ZMP error `ex`, `ey` (per sample, m) through the preview
+/// controller, added to the correction `corr_x`, `corr_y`.
+#[allow(clippy::too_many_arguments)]
+fn apply_correction(
+    gains: &PreviewGains,
+    dt: f64,
+    ex: &mut [f64],
+    ey: &mut [f64],
+    dx: &mut AxisTrajectory,
+    dy: &mut AxisTrajectory,
+    corr_x: &mut [f64],
+    corr_y: &mut [f64],
+) {
+    let n = ex.len();
+    // Near the ends the robot stands still and the preview cannot act before t = 0: errors
+    // there (clamped differences, the correction's own start) are not corrected; the error
+    // is held at its value half a second in (a static offset, removed by a shift).
+    let edge = ((0.5 / dt) as usize).min(n / 2);
+    for k in 0..edge {
+        ex[k] = ex[edge];
+        ey[k] = ey[edge];
+        ex[n - 1 - k] = ex[n - 1 - edge];
+        ey[n - 1 - k] = ey[n - 1 - edge];
+    }
+    // The correction starts at rest at the initial (static) error: the robot stands still at
+    // t = 0, so a static offset is removed by a shift, not by a transient it cannot make.
+    track(gains, ex, ex[0], dx);
+    track(gains, ey, ey[0], dy);
+    // The robot stands still before t = 0 and after the end: blend the correction into its end
+    // values with a C² smoothstep so the motion starts and ends exactly at rest.
+    let blend = ((0.5 / dt) as usize).min(n / 2);
+    for axis in [&mut dx.pos, &mut dy.pos] {
+        let (first, last) = (axis[0], axis[n - 1]);
+        for k in 0..blend {
+            let s = k as f64 / blend as f64;
+            let w = s * s * s * (10.0 - 15.0 * s + 6.0 * s * s);
+            axis[k] = first + w * (axis[k] - first);
+            axis[n - 1 - k] = last + w * (axis[n - 1 - k] - last);
+        }
+    }
+    for k in 0..n {
+        corr_x[k] += dx.pos[k];
+        corr_y[k] += dy.pos[k];
+    }
+}
+
+/// Configuration, velocity and acceleration of the middle of three poses `h` seconds apart, by
+/// central differences (as [`differentiate`] does at the control rate).
+fn differentiate_sample(p: [&(Isometry3<f64>, [f64; NQ]); 3], h: f64) -> (Config, Velocity, Acceleration) {
+    let (bp, bc, bn) = (p[0].0.translation.vector, p[1].0.translation.vector, p[2].0.translation.vector);
+    let (yc, yp, yn) = (yaw_of(&p[1].0), yaw_of(&p[0].0), yaw_of(&p[2].0));
+    let (yp, yn) = (unwrap_near(yc, yp), unwrap_near(yc, yn));
+    let mut v = Velocity {
+        linear: (bn - bp) / (2.0 * h),
+        angular: Vector3::new(0.0, 0.0, (yn - yp) / (2.0 * h)),
+        qd: [0.0; NQ],
+    };
+    let mut a = Acceleration {
+        linear: (bn - 2.0 * bc + bp) / (h * h),
+        angular: Vector3::new(0.0, 0.0, (yn - 2.0 * yc + yp) / (h * h)),
+        qdd: [0.0; NQ],
+    };
+    for j in 0..NQ {
+        v.qd[j] = (p[2].1[j] - p[0].1[j]) / (2.0 * h);
+        a.qdd[j] = (p[2].1[j] - 2.0 * p[1].1[j] + p[0].1[j]) / (h * h);
+    }
+    (Config { base: p[1].0, q: p[1].1 }, v, a)
 }
 
 fn foot_slot(f: Foot) -> usize {
