@@ -25,6 +25,8 @@ pub const TRACKING_TOLERANCE: f64 = 0.001;
 pub const MAX_CORRECTIONS: usize = 8;
 /// Sample stride of the coarse correction passes (4 × 5 ms = 20 ms).
 pub const COARSE_STRIDE: usize = 4;
+/// Coarse tracking error (m) below which one more correction goes straight to the full-rate passes.
+pub const COARSE_HANDOFF: f64 = 0.002;
 /// Preview horizon (s).
 pub const PREVIEW_TIME: f64 = 1.6;
 /// Arm swing gain (rad of shoulder pitch per m of fore-aft foot separation in the pelvis frame).
@@ -297,8 +299,9 @@ pub fn generate(model: &Model, tl: &Timeline, options: &WholeBodyOptions) -> Res
             let last = coarse.len() - 1;
             let (poses_r, feet) = (&poses, &feet);
             par_fill(model, &mut zmps, threads, &|j, data| -> Result<_, ()> {
-                let (p, c, nx) = (&poses_r[j.saturating_sub(1)], &poses_r[j], &poses_r[(j + 1).min(last)]);
-                let (cfg, v, a) = differentiate_sample([p, c, nx], h);
+                let (jp, jn) = (j.saturating_sub(1), (j + 1).min(last));
+                let yaws = [yaw[coarse[jp]], yaw[coarse[j]], yaw[coarse[jn]]];
+                let (cfg, v, a) = differentiate_sample([&poses_r[jp], &poses_r[j], &poses_r[jn]], yaws, h);
                 Ok(multibody_zmp(model, data, &cfg, &v, &a, &feet[coarse[j]]).0)
             })
             .expect("infallible");
@@ -336,6 +339,11 @@ pub fn generate(model: &Model, tl: &Timeline, options: &WholeBodyOptions) -> Res
             saved.0.clone_from(&corr_x);
             saved.1.clone_from(&corr_y);
             apply_correction(&gains, dt, &mut ex, &mut ey, &mut dx, &mut dy, &mut corr_x, &mut corr_y);
+            // Close enough that this correction should bring it within tolerance: the full-rate
+            // pass measures that instead of one more coarse pass.
+            if worst <= COARSE_HANDOFF {
+                break;
+            }
         }
     }
 
@@ -351,7 +359,7 @@ pub fn generate(model: &Model, tl: &Timeline, options: &WholeBodyOptions) -> Res
         m.q.clear();
         m.base.extend(pose_out.iter().map(|p| p.0));
         m.q.extend(pose_out.iter().map(|p| p.1));
-        differentiate(&mut m);
+        differentiate(&mut m, &yaw);
         let mut worst: f64 = 0.0;
         let mm = &m;
         par_fill(model, &mut dyn_out, threads, &|k, data| -> Result<_, ()> {
@@ -533,10 +541,14 @@ fn apply_correction(
 
 /// Configuration, velocity and acceleration of the middle of three poses `h` seconds apart, by
 /// central differences (as [`differentiate`] does at the control rate).
-fn differentiate_sample(p: [&(Isometry3<f64>, [f64; NQ]); 3], h: f64) -> (Config, Velocity, Acceleration) {
+/// `yaw`: their pelvis yaws, unwrapped.
+fn differentiate_sample(
+    p: [&(Isometry3<f64>, [f64; NQ]); 3],
+    yaw: [f64; 3],
+    h: f64,
+) -> (Config, Velocity, Acceleration) {
     let (bp, bc, bn) = (p[0].0.translation.vector, p[1].0.translation.vector, p[2].0.translation.vector);
-    let (yc, yp, yn) = (yaw_of(&p[1].0), yaw_of(&p[0].0), yaw_of(&p[2].0));
-    let (yp, yn) = (unwrap_near(yc, yp), unwrap_near(yc, yn));
+    let [yp, yc, yn] = yaw;
     let mut v = Velocity {
         linear: (bn - bp) / (2.0 * h),
         angular: Vector3::new(0.0, 0.0, (yn - yp) / (2.0 * h)),
@@ -602,7 +614,8 @@ pub fn whole_body_ik(
 }
 
 /// Fills velocities and accelerations from the sampled positions (central differences).
-fn differentiate(m: &mut Motion) {
+/// `yaw` is the pelvis yaw per sample, unwrapped (that of `m.base`).
+fn differentiate(m: &mut Motion, yaw: &[f64]) {
     let n = m.len();
     let dt = m.dt;
     let idx = |k: isize| k.clamp(0, n as isize - 1) as usize;
@@ -612,9 +625,7 @@ fn differentiate(m: &mut Motion) {
         m.base_vel[k][0] = (bn - bp) / (2.0 * dt);
         m.base_acc[k][0] = (bn - 2.0 * bc + bp) / (dt * dt);
         // Upright pelvis: the angular motion is the yaw rate about world z.
-        let (yp, yc, yn) = (yaw_of(&m.base[p]), yaw_of(&m.base[c]), yaw_of(&m.base[nx]));
-        let yp = unwrap_near(yc, yp);
-        let yn = unwrap_near(yc, yn);
+        let (yp, yc, yn) = (yaw[p], yaw[c], yaw[nx]);
         m.base_vel[k][1] = Vector3::new(0.0, 0.0, (yn - yp) / (2.0 * dt));
         m.base_acc[k][1] = Vector3::new(0.0, 0.0, (yn - 2.0 * yc + yp) / (dt * dt));
         for j in 0..NQ {

@@ -84,3 +84,32 @@ pub fn straight_walk(steps: usize, step: f64, gait: impl Fn(Span) -> Gait) -> Fi
     actions.push(PlannedAction { action: Action::Stand { duration: 1.0 }, statement: 1 });
     Fixture { db, mission, plan: MotionPlan { start, actions, navigation: vec![] } }
 }
+
+/// A walk over uneven ground: the feet alternate (left first) onto the footholds `(x, z)` (ankle
+/// point x along the x axis, support height z; `z` also for the other foot's closing step), then
+/// the trailing foot closes beside the last one. Each step's obstacle height is the higher of its
+/// two surfaces. Statement 0 is the walk, statement 1 a one-second stand.
+pub fn terrain_walk(footholds: &[(f64, f64)], gait: impl Fn(Span) -> Gait) -> Fixture {
+    let mut fx = straight_walk(footholds.len(), 0.16, gait);
+    let half = fx.mission.gait.step_width / 2.0;
+    let mut current = fx.plan.start;
+    let mut actions = Vec::new();
+    let mut step = |foot: Foot, x: f64, z: f64, current: &mut [Foothold; 2]| {
+        let i = if foot == Foot::Left { 0 } else { 1 };
+        let y = if foot == Foot::Left { half } else { -half };
+        let to = Foothold { foot, x, y, z, yaw: 0.0 };
+        let obstacle_height = current[i].z.max(z);
+        actions.push(PlannedAction { action: Action::Step { to, obstacle_height }, statement: 0 });
+        current[i] = to;
+    };
+    for (i, &(x, z)) in footholds.iter().enumerate() {
+        step(if i % 2 == 0 { Foot::Left } else { Foot::Right }, x, z, &mut current);
+    }
+    let lead = if current[0].x >= current[1].x { 0 } else { 1 };
+    let trail_foot = if lead == 0 { Foot::Right } else { Foot::Left };
+    let (x, z) = (current[lead].x, current[lead].z);
+    step(trail_foot, x, z, &mut current);
+    actions.push(PlannedAction { action: Action::Stand { duration: 1.0 }, statement: 1 });
+    fx.plan.actions = actions;
+    fx
+}

@@ -1,0 +1,126 @@
+//! The walking crouch and the swing over uneven ground: the pelvis follows a platform, comes down
+//! only where the legs need it, the ankle stays inside its limits on a step up, and a stairs
+//! mission verifies with the multibody ZMP within 2 mm of the reference.
+
+mod gait_common;
+
+use compiler::pipeline::{CompileOptions, Compiled, compile_plan};
+use compiler::robot::Model;
+use gait_common::{tab1, terrain_walk};
+use std::sync::OnceLock;
+
+fn model() -> &'static Model {
+    static M: OnceLock<Model> = OnceLock::new();
+    M.get_or_init(|| Model::thbip2().expect("robot"))
+}
+
+/// Platform 4 cm high from x = 0.26 m on (3.5 cm ahead of the last floor step's toe, 1.5 cm behind
+/// the first platform step's heel).
+const EDGE: f64 = 0.26;
+const RISE: f64 = 0.04;
+
+fn platform(x: f64, _y: f64) -> f64 {
+    if x >= EDGE { RISE } else { 0.0 }
+}
+
+/// Two steps on the floor, then up onto the platform and two more steps on it.
+fn onto_platform() -> &'static (gait_common::Fixture, Compiled) {
+    static C: OnceLock<(gait_common::Fixture, Compiled)> = OnceLock::new();
+    C.get_or_init(|| {
+        let fx = terrain_walk(&[(0.08, 0.0), (0.14, 0.0), (0.32, RISE), (0.40, RISE), (0.48, RISE)], tab1);
+        let c = compile_plan(&fx.db, model(), &fx.mission, &fx.plan, &platform, &CompileOptions::default())
+            .unwrap_or_else(|d| panic!("step up rejected: {d:#?}"));
+        (fx, c)
+    })
+}
+
+fn standing_pelvis() -> f64 {
+    model().standing_config().base.translation.vector.z
+}
+
+#[test]
+fn pelvis_height_follows_the_platform() {
+    let (_, c) = onto_platform();
+    let m = &c.motion;
+    let z0 = standing_pelvis();
+    let first = m.base[0].translation.vector.z;
+    let last = m.base[m.len() - 1].translation.vector.z;
+    // At rest at both ends in the standing posture: on the floor, then on the platform.
+    assert!((first - z0).abs() < 1e-9, "start pelvis {first} vs standing {z0}");
+    assert!((last - (z0 + RISE)).abs() < 1e-9, "end pelvis {last} vs standing + rise {}", z0 + RISE);
+    // Lowered on the way (the walking crouch), never raised above the standing height over its ground.
+    let lowest = m.base.iter().map(|b| b.translation.vector.z).fold(f64::INFINITY, f64::min);
+    assert!(lowest < z0 - 0.005, "the pelvis never came down ({lowest} vs {z0})");
+    // The pelvis height is C²-smooth: its second difference stays physical (< 1 g).
+    let dt = m.dt;
+    for k in 1..m.len() - 1 {
+        let z = |i: usize| m.base[i].translation.vector.z;
+        let a = (z(k + 1) - 2.0 * z(k) + z(k - 1)) / (dt * dt);
+        assert!(a.abs() < 9.81, "pelvis vertical acceleration {a} m/s² at t = {:.3} s", k as f64 * dt);
+    }
+}
+
+#[test]
+fn ankle_stays_inside_its_limits_on_a_step_up() {
+    let (_, c) = onto_platform();
+    let m = model();
+    for name in ["l_ankle_pitch", "r_ankle_pitch", "l_hip_pitch", "r_hip_pitch", "l_knee", "r_knee"] {
+        let j = m.joint_index(name).expect("joint");
+        let (lo, hi) = (m.joints[j].lower, m.joints[j].upper);
+        let (min, max) =
+            c.motion.q.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), q| (a.min(q[j]), b.max(q[j])));
+        assert!(min >= lo && max <= hi, "{name} in [{min:.3}, {max:.3}] vs limits [{lo}, {hi}]");
+    }
+    assert!(c.report.max_tracking_error <= 0.002, "tracking {}", c.report.max_tracking_error);
+}
+
+#[test]
+fn a_flat_walk_is_not_crouched_for_a_later_step_up() {
+    // The same first steps on flat ground alone, and followed by the step up: the pelvis over
+    // the floor steps (before the first swing that goes up) is the same height in both.
+    let (_, up) = onto_platform();
+    let flat = {
+        let fx = terrain_walk(&[(0.08, 0.0), (0.14, 0.0), (0.32, 0.0), (0.40, 0.0), (0.48, 0.0)], tab1);
+        compile_plan(&fx.db, model(), &fx.mission, &fx.plan, &|_, _| 0.0, &CompileOptions::default())
+            .unwrap_or_else(|d| panic!("flat walk rejected: {d:#?}"))
+    };
+    // Lift-off of the step up (the third swing) and the end of the DS before it.
+    let third = &up.timeline.swings[2];
+    assert!(third.to.z > third.from.z, "the third swing steps up");
+    let until = ((third.t_window_start - 0.6) / up.motion.dt) as usize;
+    let deepest = |c: &Compiled| {
+        c.motion.base[..until].iter().map(|b| standing_pelvis() - b.translation.vector.z).fold(0.0, f64::max)
+    };
+    let (d_up, d_flat) = (deepest(up), deepest(&flat));
+    assert!((d_up - d_flat).abs() < 1e-3, "crouch before the step up {d_up} m vs flat {d_flat} m");
+    // And the step up itself needs a deeper crouch than any flat step.
+    let crouch_up = up
+        .motion
+        .base
+        .iter()
+        .zip(&up.motion.feet)
+        .map(|(b, f)| {
+            let ground = (f[0].foothold.z + f[1].foothold.z) / 2.0;
+            standing_pelvis() + ground - b.translation.vector.z
+        })
+        .fold(0.0, f64::max);
+    assert!(crouch_up > deepest(&flat) + 0.005, "step-up crouch {crouch_up} vs flat {}", deepest(&flat));
+}
+
+#[test]
+fn stairs_mission_verifies_with_tracking_within_2_mm() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../examples/stairs.walk");
+    let (db, checked) = language::check_file(std::path::Path::new(path)).expect("reads");
+    let program = checked.program.expect("checks");
+    let mission = &program.missions[0];
+    let c = compiler::pipeline::compile(&db, mission, &CompileOptions::default())
+        .unwrap_or_else(|d| panic!("stairs rejected: {:#?}", d.iter().map(|d| &d.message).collect::<Vec<_>>()));
+    assert!(c.warnings.is_empty(), "{:?}", c.warnings);
+    assert!(c.report.max_tracking_error <= 0.002, "tracking {} m", c.report.max_tracking_error);
+    // It climbs: the pelvis ends 0 m above where it starts (down the other side) and is 12 cm
+    // higher on the landing than at the start.
+    let z: Vec<f64> = c.motion.base.iter().map(|b| b.translation.vector.z).collect();
+    let top = z.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    assert!(top - z[0] > 0.09, "pelvis rises {} m on the stairs", top - z[0]);
+    assert!((z[z.len() - 1] - z[0]).abs() < 1e-6, "start {} end {}", z[0], z[z.len() - 1]);
+}
