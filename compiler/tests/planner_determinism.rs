@@ -12,7 +12,7 @@ fn plans_repeat_exactly() {
     {
         let decl = scenario(name).unwrap();
         let map = GridMap::from_decl(&decl, &|p| std::fs::read(p)).unwrap();
-        let m = mission(Some(decl), START, vec![nav(GOAL, planner, 0.3)]);
+        let m = mission(Some(decl), START, vec![nav(GOAL, planner, 0.06)]);
         let a = plan_mission_detailed(&m, &map, &FootstepParams::default(), &PlanOptions::default());
         let b = plan_mission_detailed(&m, &map, &FootstepParams::default(), &PlanOptions::default());
         assert_eq!(a.plan.actions, b.plan.actions, "{name}");

@@ -85,7 +85,7 @@ fn turtlebot3_world_loads_and_is_navigable_between_the_pillars() {
     // Across the arena between the pillar rows.
     let start = Pose2 { x: -1.6, y: -0.55, yaw: 0.0 };
     let goal = Pose2 { x: 1.6, y: -0.55, yaw: 0.0 };
-    let m = mission(Some(decl), start, vec![compiler::footstep::scenarios::nav(goal, PlannerChoice::Auto, 2.0)]);
+    let m = mission(Some(decl), start, vec![compiler::footstep::scenarios::nav(goal, PlannerChoice::Auto, 0.4)]);
     let out = plan_mission_detailed(&m, &map, &FootstepParams::default(), &PlanOptions::default());
     assert!(out.diagnostics.is_empty(), "{:?}", out.diagnostics);
     let model = TransitionModel::stdlib("thbip2").unwrap();

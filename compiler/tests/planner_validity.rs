@@ -31,7 +31,7 @@ fn check(map: &GridMap, m: &language::ir::Mission, out: &PlanOutcome) -> [compil
 #[test]
 fn scenario_plans_pass_the_independent_checker() {
     for name in ["strips", "platforms"] {
-        let (map, m, out) = plan(scenario(name), START, vec![nav(GOAL, PlannerChoice::AStar, 0.5)]);
+        let (map, m, out) = plan(scenario(name), START, vec![nav(GOAL, PlannerChoice::AStar, 0.1)]);
         assert!(out.diagnostics.is_empty(), "{name}: {:?}", out.diagnostics);
         let end = check(&map, &m, &out);
         let mid = ((end[0].x + end[1].x) / 2.0, (end[0].y + end[1].y) / 2.0);
@@ -53,7 +53,7 @@ fn goals_needing_sideways_and_turning_steps_plan() {
         ("diagonal", empty(), Pose2 { x: 4.5, y: 3.5, yaw: -0.6 }),
     ];
     for (name, decl, goal) in cases {
-        let (map, m, out) = plan(decl, START, vec![nav(goal, PlannerChoice::AStar, 2.0)]);
+        let (map, m, out) = plan(decl, START, vec![nav(goal, PlannerChoice::AStar, 0.4)]);
         assert!(out.diagnostics.is_empty(), "{name}: {:?}", out.diagnostics);
         let end = check(&map, &m, &out);
         let mid = ((end[0].x + end[1].x) / 2.0, (end[0].y + end[1].y) / 2.0);
@@ -67,7 +67,7 @@ fn goals_needing_sideways_and_turning_steps_plan() {
 
 #[test]
 fn platform_plan_changes_height_within_step_height() {
-    let (map, m, out) = plan(scenario("platforms"), START, vec![nav(GOAL, PlannerChoice::AStar, 0.5)]);
+    let (map, m, out) = plan(scenario("platforms"), START, vec![nav(GOAL, PlannerChoice::AStar, 0.1)]);
     check(&map, &m, &out);
     let top = out.plan.actions.iter().filter_map(|a| match a.action {
         compiler::plan::Action::Step { to, .. } => Some(to.z),

@@ -156,7 +156,8 @@ impl FootstepParams {
 pub enum Budget {
     /// Deterministic: a deadline of `d` seconds allows `d * rate` node expansions, so the same
     /// input gives the same plan on any machine. `rate` is rated from the planner benchmark on
-    /// the project's 2-core machine (see `docs/errors/E0407.md`). With a finite `wall_factor` the
+    /// the project's 2-core machine (100 000/s, below the ~180 000/s measured; see
+    /// `docs/errors/E0407.md`). With a finite `wall_factor` the
     /// wall clock is also watched, as a safety stop at `wall_factor * d` (which gives up
     /// determinism on a slow machine); the default is infinite.
     Expansions { rate: f64, wall_factor: f64 },
@@ -205,7 +206,7 @@ impl Default for PlanOptions {
     fn default() -> PlanOptions {
         PlanOptions {
             default_deadline: 1.0,
-            budget: Budget::Expansions { rate: 20_000.0, wall_factor: f64::INFINITY },
+            budget: Budget::Expansions { rate: 100_000.0, wall_factor: f64::INFINITY },
             max_expansions: 2_000_000,
             initial_epsilon: 3.0,
             epsilon_step: 0.5,

@@ -21,7 +21,9 @@
 use super::heuristic::DistanceToGoal;
 use super::model::{TransitionModel, escalate};
 use super::params::{FootstepParams, PlanOptions};
-use super::validity::{Reject, SoleRect, foothold_height, foothold_height_exact, soles_too_close, swing_clearance};
+use super::validity::{
+    Reject, SoleRect, foothold_height, foothold_height_exact, soles_too_close, swing_clearance_swept,
+};
 use crate::plan::Foothold;
 use crate::world::terrain::Terrain;
 use language::ir::{Foot, Pose2};
@@ -465,7 +467,8 @@ impl<'a> Graph<'a> {
         }
         let (hold, from) = (self.hold(id), self.other_foot_of_parent(id));
         let top = n.z_mm.max(crate::world::mm(from.z));
-        let high = swing_clearance(self.terrain, self.params, (from.x, from.y), (hold.x, hold.y), top).unwrap_or(top);
+        let (a, b) = ((from.x, from.y, from.yaw), (hold.x, hold.y, hold.yaw));
+        let high = swing_clearance_swept(self.terrain, self.params, a, b, top).unwrap_or(top);
         high as f64 / 1000.0
     }
 
@@ -622,7 +625,8 @@ impl<'a> Graph<'a> {
         let hold = self.world_hold(nk, z);
         let key = nk.state(i as u8);
         let g_z = crate::world::mm(other.z);
-        if let Err(r) = swing_clearance(self.terrain, self.params, (other.x, other.y), (hold.x, hold.y), z.max(g_z)) {
+        let (a, b) = ((other.x, other.y, other.yaw), (hold.x, hold.y, hold.yaw));
+        if let Err(r) = swing_clearance_swept(self.terrain, self.params, a, b, z.max(g_z)) {
             self.rejects.add(r);
             return false;
         }

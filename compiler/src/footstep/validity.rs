@@ -267,11 +267,79 @@ pub fn foothold_height_exact(terrain: &Terrain, params: &FootstepParams, sole: &
 
 /// The highest surface (mm) in the swing corridor from `(gx, gy)` to `(nx, ny)`, if the swing
 /// clears it: `Ok(highest)` or the blocking point. `z_top` is the higher endpoint height (mm).
+/// The corridor is the sole's width (the widest half on either side of the ankle path), right
+/// for a swing along the sole; [`swing_clearance_swept`] takes the headings into account.
 pub fn swing_clearance(
     terrain: &Terrain,
     params: &FootstepParams,
     from: (f64, f64),
     to: (f64, f64),
+    z_top: i16,
+) -> Result<i16, Reject> {
+    corridor_clearance(terrain, params, from, to, params.sole_inner.max(params.sole_outer), z_top)
+}
+
+/// Half the width (m) of the band a sole sweeps when its ankle moves along `(dx, dy)` while its
+/// heading turns from `yaw_from` to `yaw_to` (the short way, linearly, as the gait swings it):
+/// the sole rectangle's extent across the path, `a·|sin φ| + b·|cos φ|` for the heading `φ`
+/// relative to the path (`a`, `b` the longer half-length and half-width), at its largest over
+/// the turn. A swing in place sweeps the sole's circumscribed radius.
+pub fn swept_half_width(params: &FootstepParams, dx: f64, dy: f64, yaw_from: f64, yaw_to: f64) -> f64 {
+    let a = params.sole_heel.max(params.sole_toe);
+    let b = params.sole_inner.max(params.sole_outer);
+    let len = dx.hypot(dy);
+    if len < 1e-9 {
+        return a.hypot(b);
+    }
+    let path = dy.atan2(dx);
+    let turn = {
+        let d = (yaw_to - yaw_from) % std::f64::consts::TAU;
+        if d > std::f64::consts::PI {
+            d - std::f64::consts::TAU
+        } else if d < -std::f64::consts::PI {
+            d + std::f64::consts::TAU
+        } else {
+            d
+        }
+    };
+    let across = |phi: f64| a * phi.sin().abs() + b * phi.cos().abs();
+    let (p0, p1) = {
+        let p0 = yaw_from - path;
+        if turn >= 0.0 { (p0, p0 + turn) } else { (p0 + turn, p0) }
+    };
+    let mut w = across(p0).max(across(p1));
+    // The band peaks where the sole's diagonal lies across the path (φ = ±atan(a/b) mod π).
+    let peak = a.atan2(b);
+    for base in [peak, std::f64::consts::PI - peak] {
+        let pi = std::f64::consts::PI;
+        let k = ((p0 - base) / pi).ceil();
+        if base + k * pi <= p1 {
+            w = a.hypot(b);
+        }
+    }
+    w
+}
+
+/// [`swing_clearance`] for a sole that also turns: the corridor is the band the sole sweeps
+/// (see [`swept_half_width`]), `from` and `to` are `(x, y, yaw)`.
+pub fn swing_clearance_swept(
+    terrain: &Terrain,
+    params: &FootstepParams,
+    from: (f64, f64, f64),
+    to: (f64, f64, f64),
+    z_top: i16,
+) -> Result<i16, Reject> {
+    let half = swept_half_width(params, to.0 - from.0, to.1 - from.1, from.2, to.2);
+    corridor_clearance(terrain, params, (from.0, from.1), (to.0, to.1), half, z_top)
+}
+
+/// The corridor check behind both: cells within `half` of the ankle path.
+fn corridor_clearance(
+    terrain: &Terrain,
+    params: &FootstepParams,
+    from: (f64, f64),
+    to: (f64, f64),
+    half: f64,
     z_top: i16,
 ) -> Result<i16, Reject> {
     let map = terrain.map;
@@ -282,26 +350,39 @@ pub fn swing_clearance(
     let (dx, dy) = (to.0 - from.0, to.1 - from.1);
     let len = dx.hypot(dy);
     let res = map.resolution;
-    // Fast path: the terrain windows along the path are no higher than the endpoints.
-    let n = (len / res).ceil().max(1.0) as usize;
-    let mut high = z_top;
-    let mut fast = true;
-    for i in 0..=n {
-        let t = i as f64 / n as f64;
-        let w = terrain.swing_high(from.0 + t * dx, from.1 + t * dy);
-        if w > z_top.saturating_add(tol) {
-            fast = false;
-            break;
-        }
-        high = high.max(w);
-    }
-    if fast {
-        return Ok(high);
-    }
-    // Exact: cells whose centres lie in the corridor grown by the cell half-extent.
-    let half = params.sole_inner.max(params.sole_outer);
     let (ux, uy) = if len > 1e-12 { (dx / len, dy / len) } else { (1.0, 0.0) };
     let grow = 0.5 * res * (ux.abs() + uy.abs()) + 1e-9;
+    // Fast path: the terrain windows along the path (every cell, so each corridor cell centre
+    // lies within a window) are no higher than the endpoints. A window of half-size `k` cells
+    // around a sample holds every cell centre within `(k − 1)·res` of the path, so the swing
+    // window serves narrow bands and the foothold window wider ones.
+    let n = (len / res).ceil().max(1.0) as usize;
+    let need = half + grow;
+    let window = if need <= (terrain.swing_window as f64 - 1.0) * res {
+        Some(true)
+    } else if need <= (terrain.window as f64 - 1.0) * res {
+        Some(false)
+    } else {
+        None
+    };
+    if let Some(narrow) = window {
+        let mut high = z_top;
+        let mut fast = true;
+        for i in 0..=n {
+            let t = i as f64 / n as f64;
+            let (x, y) = (from.0 + t * dx, from.1 + t * dy);
+            let w = if narrow { terrain.swing_high(x, y) } else { terrain.window_high(x, y) };
+            if w > z_top.saturating_add(tol) {
+                fast = false;
+                break;
+            }
+            high = high.max(w);
+        }
+        if fast {
+            return Ok(high);
+        }
+    }
+    // Exact: cells whose centres lie in the corridor grown by the cell half-extent.
     let (a, w) = (grow, half + grow);
     let quad = [
         [from.0 - ux * a + uy * w, from.1 - uy * a - ux * w],

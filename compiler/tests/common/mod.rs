@@ -10,6 +10,8 @@ use compiler::world::{CellKind, GridMap};
 use language::ir::Foot;
 
 const SAMPLE: f64 = 0.002;
+/// Sample spacing of the swept sole (m): under half the finest map cell.
+const SWEEP: f64 = 0.004;
 
 fn cell(map: &GridMap, x: f64, y: f64) -> (i32, CellKind) {
     let (h, k) = map.sample(x, y);
@@ -117,25 +119,41 @@ pub fn sole_distance(p: &FootstepParams, a: &Foothold, b: &Foothold) -> f64 {
     d
 }
 
-/// Highest terrain (mm, unknown = huge) in the swing corridor between two ankle points.
+/// Highest terrain (mm, unknown = huge) under the sole as it swings from `a` to `b`: the ankle
+/// moves straight and the heading turns linearly the short way (as the gait swings it); the
+/// sole rectangle is sampled every `SAMPLE` along the path and over its area. The endpoint
+/// soles themselves are the footholds (checked apart), so only the swept band between them is
+/// looked at: the samples leave out the parts of the endpoint rectangles.
 pub fn corridor_high(map: &GridMap, p: &FootstepParams, a: &Foothold, b: &Foothold) -> i32 {
     let (dx, dy) = (b.x - a.x, b.y - a.y);
     let len = dx.hypot(dy);
-    let half = p.sole_inner.max(p.sole_outer);
-    let (ux, uy) = if len > 1e-9 { (dx / len, dy / len) } else { (1.0, 0.0) };
+    let turn = (b.yaw - a.yaw + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
+    let (la, lb) = (p.sole_heel.max(p.sole_toe), p.sole_inner.max(p.sole_outer));
     let mut high = i32::MIN;
-    let n = (len / SAMPLE).ceil() as usize;
-    let m = (2.0 * half / SAMPLE).ceil() as usize;
+    let n = ((len + turn.abs() * la.hypot(lb)) / SWEEP).ceil().max(1.0) as usize;
+    let (mx, my) = ((2.0 * la / SWEEP).ceil() as usize, (2.0 * lb / SWEEP).ceil() as usize);
+    let inside = |f: &Foothold, x: f64, y: f64| {
+        let (s, c) = f.yaw.sin_cos();
+        let (lx, ly) = (c * (x - f.x) + s * (y - f.y), -s * (x - f.x) + c * (y - f.y));
+        lx.abs() <= la + SWEEP && ly.abs() <= lb + SWEEP
+    };
     for i in 0..=n {
-        for j in 0..=m {
-            let t = len * i as f64 / n.max(1) as f64;
-            let o = -half + 2.0 * half * j as f64 / m as f64;
-            let (x, y) = (a.x + ux * t - uy * o, a.y + uy * t + ux * o);
-            let (z, k) = cell(map, x, y);
-            high = high.max(if k == CellKind::Unknown { 100_000 } else { z });
+        let t = i as f64 / n as f64;
+        let (ax, ay, yaw) = (a.x + t * dx, a.y + t * dy, a.yaw + t * turn);
+        let (s, c) = yaw.sin_cos();
+        for jx in 0..=mx {
+            for jy in 0..=my {
+                let (ox, oy) = (-la + 2.0 * la * jx as f64 / mx as f64, -lb + 2.0 * lb * jy as f64 / my as f64);
+                let (x, y) = (ax + c * ox - s * oy, ay + s * ox + c * oy);
+                if inside(a, x, y) || inside(b, x, y) {
+                    continue;
+                }
+                let (z, k) = cell(map, x, y);
+                high = high.max(if k == CellKind::Unknown { 100_000 } else { z });
+            }
         }
     }
-    high
+    if high == i32::MIN { (a.z.max(b.z) * 1000.0).round() as i32 } else { high }
 }
 
 /// Whether a relative placement matches one of the model's (mirrored for the right foot),
