@@ -27,7 +27,8 @@ fn main() {
     if let Some(steps) = std::env::var("GAIT_PROFILE").ok().and_then(|v| v.parse::<usize>().ok()) {
         let fx = straight_walk(steps, 0.16, tab1);
         let (tl, motion) = pipeline::generate_with_threads(&model, &fx.mission, &fx.plan, threads).expect("generates");
-        let (_report, diags) = verify::verify(&model, &fx.mission, &tl, &motion, &schedule, &|_, _| 0.0);
+        let (_report, diags) =
+            verify::verify_with_threads(&model, &fx.mission, &tl, &motion, &schedule, &|_, _| 0.0, threads);
         println!("{} samples, {} passes, {} diagnostics", motion.len(), motion.tracking_history.len(), diags.len());
         return;
     }
@@ -47,7 +48,8 @@ fn main() {
             let (tl, motion) =
                 pipeline::generate_with_threads(&model, &fx.mission, &fx.plan, threads).expect("generates");
             let t1 = Instant::now();
-            let (_report, diags) = verify::verify(&model, &fx.mission, &tl, &motion, &schedule, &|_, _| 0.0);
+            let (_report, diags) =
+                verify::verify_with_threads(&model, &fx.mission, &tl, &motion, &schedule, &|_, _| 0.0, threads);
             let t2 = Instant::now();
             // Reported, not asserted: the timing is of the full verification either way.
             if let Some(d) = diags.iter().find(|d| d.is_error()) {

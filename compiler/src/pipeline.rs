@@ -59,7 +59,7 @@ pub fn compile_plan(
     model: &Model,
     mission: &Mission,
     plan: &MotionPlan,
-    terrain: &dyn Fn(f64, f64) -> f64,
+    terrain: &(dyn Fn(f64, f64) -> f64 + Sync),
     options: &CompileOptions,
 ) -> Result<Compiled, Vec<Diagnostic>> {
     let (timeline, motion) = generate(model, mission, plan)?;

@@ -52,3 +52,28 @@ fn verifier_reusing_the_last_pass_dynamics_equals_recomputing_them() {
         assert_eq!(sd, motion.dynamics[k], "sample {k}");
     }
 }
+
+#[test]
+fn threaded_verification_is_identical_to_single_threaded() {
+    use compiler::verify::{bus::CycleSchedule, verify_with_threads};
+    // A walk whose verification finds violations (a tight ZMP margin), so the merge of the
+    // chunks' worst values is exercised too.
+    let fx = straight_walk(4, 0.16, tab1);
+    let model = Model::thbip2().expect("robot");
+    let schedule = CycleSchedule::from_config(&model.config);
+    let (tl, motion) = generate_with_threads(&model, &fx.mission, &fx.plan, 1).expect("generates");
+    let mut strict = fx.mission.clone();
+    for s in &mut strict.statements {
+        s.gait.zmp_margin = 0.05;
+    }
+    for mission in [&fx.mission, &strict] {
+        let (r1, d1) = verify_with_threads(&model, mission, &tl, &motion, &schedule, &|_, _| 0.0, 1);
+        for threads in [2, 3, 5] {
+            let (r, d) = verify_with_threads(&model, mission, &tl, &motion, &schedule, &|_, _| 0.0, threads);
+            assert_eq!(format!("{r1:?}"), format!("{r:?}"), "{threads} threads");
+            assert_eq!(d1, d, "{threads} threads");
+        }
+    }
+    let (_, strict_diags) = verify_with_threads(&model, &strict, &tl, &motion, &schedule, &|_, _| 0.0, 1);
+    assert!(strict_diags.iter().any(|d| d.code == "E0502"), "the strict margin is violated");
+}

@@ -122,6 +122,15 @@ impl Violations {
             None => self.worst.push(Worst { code, statement, excess, what: what(), value, limit, unit, time }),
         }
     }
+
+    /// Adds another chunk's worst of a check, as if its samples came after those seen so far.
+    fn merge(&mut self, w: Worst) {
+        match self.worst.iter_mut().find(|x| x.code == w.code && x.statement == w.statement) {
+            Some(x) if x.excess >= w.excess => {}
+            Some(x) => *x = w,
+            None => self.worst.push(w),
+        }
+    }
 }
 
 /// Sole corners in the world (xy) and their heights.
@@ -160,21 +169,153 @@ pub fn verify(
     tl: &Timeline,
     motion: &Motion,
     schedule: &CycleSchedule,
-    terrain: &dyn Fn(f64, f64) -> f64,
+    terrain: &(dyn Fn(f64, f64) -> f64 + Sync),
 ) -> (Report, Vec<Diagnostic>) {
+    verify_with_threads(model, mission, tl, motion, schedule, terrain, 0)
+}
+
+/// [`verify`] on `threads` worker threads (0: the machine's parallelism, at most 2); the report
+/// and the diagnostics are the same for every thread count.
+pub fn verify_with_threads(
+    model: &Model,
+    mission: &Mission,
+    tl: &Timeline,
+    motion: &Motion,
+    schedule: &CycleSchedule,
+    terrain: &(dyn Fn(f64, f64) -> f64 + Sync),
+    threads: usize,
+) -> (Report, Vec<Diagnostic>) {
+    let n = motion.len();
+    let dt = motion.dt;
+    let bus_load = schedule.load();
+    // Contiguous chunks of samples on worker threads, merged in order: the report and the
+    // diagnostics are the same for any thread count (the worst value of a check in a statement is
+    // its first occurrence, which the in-order merge keeps).
+    let threads = crate::gait::whole_body::worker_threads(threads);
+    let chunks = if threads <= 1 || n < 256 { 1 } else { threads };
+    let size = n.div_ceil(chunks.max(1)).max(1);
+    let run = |range: std::ops::Range<usize>| check_samples(model, mission, tl, motion, terrain, bus_load, range);
+    let parts: Vec<Partial> = if chunks == 1 {
+        vec![run(0..n)]
+    } else {
+        std::thread::scope(|scope| {
+            let run = &run;
+            let handles: Vec<_> =
+                (0..chunks).map(|c| scope.spawn(move || run((c * size).min(n)..((c + 1) * size).min(n)))).collect();
+            handles.into_iter().map(|h| h.join().unwrap_or_else(|p| std::panic::resume_unwind(p))).collect()
+        })
+    };
+    let mut v = Violations::default();
+    let mut reports: Vec<StatementReport> = Vec::new();
+    let mut torques = Vec::with_capacity(n);
+    for part in parts {
+        torques.extend(part.torques);
+        for r in part.reports {
+            match reports.iter_mut().find(|x| x.statement == r.statement) {
+                Some(x) => {
+                    x.min_zmp_margin = x.min_zmp_margin.min(r.min_zmp_margin);
+                    x.peak_torque_ratio = x.peak_torque_ratio.max(r.peak_torque_ratio);
+                    x.peak_velocity_ratio = x.peak_velocity_ratio.max(r.peak_velocity_ratio);
+                    x.samples += r.samples;
+                }
+                None => reports.push(r),
+            }
+        }
+        for w in part.violations.worst {
+            v.merge(w);
+        }
+    }
+    let max_tracking_error = motion.max_tracking_error();
+    let mut diags = Vec::new();
+    let span_of = |st: usize| mission.statements.get(st).map_or(mission.span, |s| s.span);
+    if max_tracking_error > MAX_TRACKING_ERROR {
+        let (k, _) = motion
+            .zmp
+            .iter()
+            .zip(&motion.zmp_ref)
+            .map(|(z, r)| (z[0] - r[0]).hypot(z[1] - r[1]))
+            .enumerate()
+            .fold((0, 0.0), |b, (i, e)| if e > b.1 { (i, e) } else { b });
+        let st = tl.phases[tl.phase_at(k as f64 * dt)].statement;
+        v.add(
+            codes::ZMP_TRACKING,
+            st,
+            max_tracking_error,
+            || "multibody ZMP tracking error".into(),
+            max_tracking_error,
+            MAX_TRACKING_ERROR,
+            "m",
+            k as f64 * dt,
+        );
+    }
+    if bus_load > schedule.max_load {
+        diags.push(
+            Diagnostic::error(
+                codes::BUS_LOAD,
+                format!(
+                    "CAN bus load {:.1} % exceeds {:.0} % ({} bits per {:.1} ms cycle at {} bit/s, worst-case stuffing)",
+                    bus_load * 100.0,
+                    schedule.max_load * 100.0,
+                    schedule.bits_per_cycle_worst(),
+                    schedule.period * 1000.0,
+                    schedule.bitrate
+                ),
+                mission.robot_span,
+                "robot used here",
+            )
+            .with_help(help(codes::BUS_LOAD)),
+        );
+    }
+    v.worst.sort_by(|a, b| (a.statement, a.code).cmp(&(b.statement, b.code)));
+    for w in &v.worst {
+        let fmt = |x: f64| if w.unit == "m" { format!("{:.1} mm", x * 1000.0) } else { format!("{x:.3} {}", w.unit) };
+        let msg = format!("{}: {} vs limit {} at t = {:.3} s", w.what, fmt(w.value), fmt(w.limit), w.time);
+        let mut d =
+            Diagnostic::error(w.code, msg, span_of(w.statement), "the motion of this statement violates the limit")
+                .with_help(help(w.code));
+        if w.code == codes::ZMP_TRACKING {
+            d.severity = language::Severity::Warning;
+        }
+        if let Some(s) = mission.statements.get(w.statement) {
+            for tr in &s.trace {
+                d = d.with_related(*tr, "expanded from here");
+            }
+        }
+        diags.push(d);
+    }
+    reports.sort_by_key(|r| r.statement);
+    (Report { statements: reports, max_tracking_error, bus_load, torques }, diags)
+}
+
+/// What one chunk of samples found.
+struct Partial {
+    reports: Vec<StatementReport>,
+    violations: Violations,
+    torques: Vec<[f64; NQ]>,
+}
+
+/// Every per-sample check on the samples `range` of `motion`.
+fn check_samples(
+    model: &Model,
+    mission: &Mission,
+    tl: &Timeline,
+    motion: &Motion,
+    terrain: &(dyn Fn(f64, f64) -> f64 + Sync),
+    bus_load: f64,
+    range: std::ops::Range<usize>,
+) -> Partial {
     let n = motion.len();
     let dt = motion.dt;
     let mu = model.config.contact.friction;
     let sole = &tl.sole;
-    let bus_load = schedule.load();
     let mut data = Data::new(model);
     let mut v = Violations::default();
     let mut reports: Vec<StatementReport> = Vec::new();
-    let mut torques = Vec::with_capacity(n);
+    let mut torques = Vec::with_capacity(range.len());
     let mut points: Vec<[f64; 2]> = Vec::with_capacity(8);
     let mut hull: Vec<[f64; 2]> = Vec::with_capacity(8);
     let reuse = motion.dynamics.len() == n;
-    for k in 0..n {
+    for k in range {
         let t = k as f64 * dt;
         let phase = &tl.phases[tl.phase_at(t)];
         let st = phase.statement;
@@ -394,64 +535,5 @@ pub fn verify(
             }
         }
     }
-    let max_tracking_error = motion.max_tracking_error();
-    let mut diags = Vec::new();
-    let span_of = |st: usize| mission.statements.get(st).map_or(mission.span, |s| s.span);
-    if max_tracking_error > MAX_TRACKING_ERROR {
-        let (k, _) = motion
-            .zmp
-            .iter()
-            .zip(&motion.zmp_ref)
-            .map(|(z, r)| (z[0] - r[0]).hypot(z[1] - r[1]))
-            .enumerate()
-            .fold((0, 0.0), |b, (i, e)| if e > b.1 { (i, e) } else { b });
-        let st = tl.phases[tl.phase_at(k as f64 * dt)].statement;
-        v.add(
-            codes::ZMP_TRACKING,
-            st,
-            max_tracking_error,
-            || "multibody ZMP tracking error".into(),
-            max_tracking_error,
-            MAX_TRACKING_ERROR,
-            "m",
-            k as f64 * dt,
-        );
-    }
-    if bus_load > schedule.max_load {
-        diags.push(
-            Diagnostic::error(
-                codes::BUS_LOAD,
-                format!(
-                    "CAN bus load {:.1} % exceeds {:.0} % ({} bits per {:.1} ms cycle at {} bit/s, worst-case stuffing)",
-                    bus_load * 100.0,
-                    schedule.max_load * 100.0,
-                    schedule.bits_per_cycle_worst(),
-                    schedule.period * 1000.0,
-                    schedule.bitrate
-                ),
-                mission.robot_span,
-                "robot used here",
-            )
-            .with_help(help(codes::BUS_LOAD)),
-        );
-    }
-    v.worst.sort_by(|a, b| (a.statement, a.code).cmp(&(b.statement, b.code)));
-    for w in &v.worst {
-        let fmt = |x: f64| if w.unit == "m" { format!("{:.1} mm", x * 1000.0) } else { format!("{x:.3} {}", w.unit) };
-        let msg = format!("{}: {} vs limit {} at t = {:.3} s", w.what, fmt(w.value), fmt(w.limit), w.time);
-        let mut d =
-            Diagnostic::error(w.code, msg, span_of(w.statement), "the motion of this statement violates the limit")
-                .with_help(help(w.code));
-        if w.code == codes::ZMP_TRACKING {
-            d.severity = language::Severity::Warning;
-        }
-        if let Some(s) = mission.statements.get(w.statement) {
-            for tr in &s.trace {
-                d = d.with_related(*tr, "expanded from here");
-            }
-        }
-        diags.push(d);
-    }
-    reports.sort_by_key(|r| r.statement);
-    (Report { statements: reports, max_tracking_error, bus_load, torques }, diags)
+    Partial { reports, violations: v, torques }
 }
