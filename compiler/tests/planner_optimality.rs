@@ -102,6 +102,13 @@ fn astar_at_epsilon_one_matches_exhaustive_search() {
             a,
             Pose2 { x: 0.52, y: 0.4, yaw: 0.0 },
         ),
+        // A wall 2 cm beside the left sole's clearance band: the heuristic keeps ankles the
+        // swing corridor's half-width from it and must still never over-estimate.
+        (
+            vec![FeatureKind::Box { center: [0.45, 0.545], size: [0.5, 0.05], yaw: 0.0, height: 0.5 }],
+            a,
+            Pose2 { x: 0.46, y: 0.4, yaw: 0.0 },
+        ),
     ];
     for (i, (features, start, goal)) in cases.into_iter().enumerate() {
         let map = small_map(features);

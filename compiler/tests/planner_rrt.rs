@@ -1,0 +1,178 @@
+//! RRT and `auto` on the narrow-passage and local-minimum maps, and the heuristic's bound next to
+//! walls: plans pass the independent checker, and the per-foot bound never exceeds what a foot
+//! still has to swing along a real plan.
+
+mod common;
+
+use compiler::footstep::heuristic::DistanceToGoal;
+use compiler::footstep::navigate::goal_footholds;
+use compiler::footstep::scenarios::*;
+use compiler::footstep::validity::check_radius;
+use compiler::footstep::*;
+use compiler::plan::{Action, Foothold};
+use compiler::world::GridMap;
+use compiler::world::terrain::Terrain;
+use language::ir::{Feature, FeatureKind, Foot, MapDecl, PlannerChoice};
+
+fn wall(cx: f64, cy: f64, sx: f64, sy: f64) -> Feature {
+    Feature {
+        kind: FeatureKind::Box { center: [cx, cy], size: [sx, sy], yaw: 0.0, height: 0.5 },
+        span: Default::default(),
+    }
+}
+
+/// The U of `examples/navigate_local_minimum.walk`: open toward the start, the goal behind it.
+fn trap() -> MapDecl {
+    map_decl(
+        "trap",
+        [5.0, 5.0],
+        0.01,
+        vec![wall(3.0, 2.5, 0.2, 1.8), wall(2.4, 1.7, 1.4, 0.2), wall(2.4, 3.3, 1.4, 0.2)],
+    )
+}
+
+fn plan(decl: MapDecl, planner: PlannerChoice, deadline: f64) -> (GridMap, PlanOutcome) {
+    let map = GridMap::from_decl(&decl, &|p| std::fs::read(p)).unwrap();
+    let m = mission(Some(decl), START, vec![nav(GOAL, planner, deadline)]);
+    let out = plan_mission_detailed(&m, &map, &FootstepParams::default(), &PlanOptions::default());
+    (map, out)
+}
+
+/// The plan passes the checker (every step a model transition: the mission is one navigate)
+/// and ends side by side in the goal region.
+fn assert_reaches_goal(name: &str, map: &GridMap, out: &PlanOutcome) {
+    assert!(out.diagnostics.is_empty(), "{name}: {:?}", out.diagnostics);
+    let model = TransitionModel::stdlib("thbip2").unwrap();
+    let end = common::check_plan(map, &FootstepParams::default(), &model, &out.plan, &|_| true)
+        .unwrap_or_else(|e| panic!("{name}: {e}"));
+    let mid = ((end[0].x + end[1].x) / 2.0, (end[0].y + end[1].y) / 2.0);
+    assert!((mid.0 - GOAL.x).hypot(mid.1 - GOAL.y) <= 0.04 + 1e-9, "{name}: ends at {mid:?}");
+    assert!((end[0].yaw - GOAL.yaw).abs() <= 0.1 + 1e-9 && (end[0].yaw - end[1].yaw).abs() < 1e-9, "{name}: {end:?}");
+}
+
+#[test]
+fn rrt_solves_the_narrow_passage_and_the_local_minima() {
+    for (name, decl) in
+        [("narrow", scenario("narrow").unwrap()), ("minimum", scenario("minimum").unwrap()), ("trap", trap())]
+    {
+        // 0.3 s = 30 000 expansions at the rated 100 000/s.
+        let (map, out) = plan(decl, PlannerChoice::Rrt, 0.3);
+        assert_reaches_goal(name, &map, &out);
+        let report = &out.plan.navigation[0];
+        assert_eq!(report.planner, "RRT", "{name}");
+        assert!(report.expansions <= 30_000, "{name}: {} expansions over the budget", report.expansions);
+        // The route goes around the obstacles: well over the 4 m straight line, each foot's
+        // swings add up to the path it walks.
+        assert!(report.steps >= 25, "{name}: {} steps", report.steps);
+    }
+}
+
+#[test]
+fn auto_hands_the_local_minimum_over_to_rrt() {
+    let (map, out) = plan(trap(), PlannerChoice::Auto, 0.3);
+    assert_reaches_goal("trap auto", &map, &out);
+    assert_eq!(out.plan.navigation[0].planner, "RRT", "A* stagnates in the U and auto switches");
+    // A* alone with the same budget does not get out of the U.
+    let (_, astar) = plan(trap(), PlannerChoice::AStar, 0.3);
+    assert_eq!(astar.diagnostics.first().map(|d| d.code), Some("E0407"));
+}
+
+/// Each foot's remaining swing length along `steps` from step `k` on (both feet's positions after
+/// step `k`), to check the heuristic's per-foot bound against.
+fn remaining(start: [Foothold; 2], steps: &[Foothold]) -> Vec<([Foothold; 2], [f64; 2])> {
+    let mut stance = start;
+    let mut states = vec![stance];
+    for s in steps {
+        stance[if s.foot == Foot::Left { 0 } else { 1 }] = *s;
+        states.push(stance);
+    }
+    let mut out = Vec::new();
+    for k in 0..states.len() {
+        let mut left = [0.0; 2];
+        for w in states[k..].windows(2) {
+            for i in 0..2 {
+                left[i] += (w[1][i].x - w[0][i].x).hypot(w[1][i].y - w[0][i].y);
+            }
+        }
+        out.push((states[k], left));
+    }
+    out
+}
+
+#[test]
+fn heuristic_bound_holds_next_to_walls_and_sees_the_foot_width() {
+    let params = FootstepParams::default();
+    let model = TransitionModel::stdlib("thbip2").unwrap();
+    let options = PlanOptions::default();
+    let half = params.sole_inner.max(params.sole_outer);
+    for (name, decl, planner, deadline) in [
+        ("narrow", scenario("narrow").unwrap(), PlannerChoice::AStar, 2.0),
+        ("minimum", scenario("minimum").unwrap(), PlannerChoice::Rrt, 0.3),
+        ("trap", trap(), PlannerChoice::Rrt, 0.3),
+    ] {
+        let map = GridMap::from_decl(&decl, &|p| std::fs::read(p)).unwrap();
+        let terrain = Terrain::new(&map, check_radius(&params, map.resolution), half + map.resolution, params.flatness);
+        let gf = goal_footholds(&model, GOAL);
+        let foot_radius =
+            options.goal_tolerance + model.nominal_width / 2.0 * options.goal_yaw_tolerance + 1.5 * model.position;
+        let h = DistanceToGoal::new(
+            &terrain,
+            [GOAL.x, GOAL.y],
+            model.nominal_width / 2.0 + model.position + options.goal_tolerance,
+            [[gf[0].x, gf[0].y], [gf[1].x, gf[1].y]],
+            foot_radius,
+            params.step_over_height,
+            half,
+        );
+        let m = mission(Some(decl), START, vec![nav(GOAL, planner, deadline)]);
+        let out = plan_mission_detailed(&m, &map, &params, &options);
+        assert!(out.diagnostics.is_empty(), "{name}: {:?}", out.diagnostics);
+        let steps: Vec<Foothold> = out
+            .plan
+            .actions
+            .iter()
+            .filter_map(|a| match a.action {
+                Action::Step { to, .. } => Some(to),
+                _ => None,
+            })
+            .collect();
+        let mut near_wall = 0;
+        for (stance, left) in remaining(out.plan.start, &steps) {
+            for i in 0..2 {
+                let f = stance[i];
+                let bound = h.foot_lower_bound(f.x, f.y, f.foot == Foot::Left);
+                assert!(bound <= left[i] + 1e-9, "{name}: bound {bound} over the {} m still swung", left[i]);
+                if terrain.clearance(f.x, f.y) < 0.15 {
+                    near_wall += 1;
+                }
+            }
+        }
+        assert!(near_wall > 0, "{name}: the plan passes next to a wall");
+    }
+    // A 4 cm slot in a wall is narrower than the sole's 7 cm width: no ankle fits through it, so the
+    // bound from just before the slot goes around the wall's far end (1 m away), while a bound
+    // that ignored the foot's width would go straight through.
+    let decl = map_decl("slot", [3.0, 3.0], 0.01, vec![wall(1.5, 0.74, 0.2, 1.48), wall(1.5, 1.91, 0.2, 0.78)]);
+    let map = GridMap::from_decl(&decl, &|p| std::fs::read(p)).unwrap();
+    let terrain = Terrain::new(&map, check_radius(&params, map.resolution), half + map.resolution, params.flatness);
+    let goal = [2.5, 1.5];
+    let bound = |w: f64| {
+        DistanceToGoal::new(&terrain, goal, 0.05, [goal, goal], 0.05, params.step_over_height, w).lower_bound(1.2, 1.5)
+    };
+    let (blind, wide) = (bound(0.0), bound(half));
+    assert!(blind < 1.4, "through the slot: {blind}");
+    assert!(wide > blind + 0.5, "the foot's width closes the slot: {wide} vs {blind}");
+    // And it is still a lower bound: the way around the top end is about 2 × 0.9 + 1.0 m.
+    assert!(wide < 2.9, "{wide}");
+}
+
+#[test]
+fn rrt_plans_repeat_exactly() {
+    for decl in [trap(), scenario("narrow").unwrap()] {
+        let (_, a) = plan(decl.clone(), PlannerChoice::Auto, 0.3);
+        let (_, b) = plan(decl, PlannerChoice::Auto, 0.3);
+        assert_eq!(a.plan.actions, b.plan.actions);
+        assert_eq!(a.plan.navigation[0].expansions, b.plan.navigation[0].expansions);
+        assert_eq!(a.plan.navigation[0].cost.to_bits(), b.plan.navigation[0].cost.to_bits());
+    }
+}
