@@ -62,7 +62,7 @@ fn exhaustive(
             return Some(d);
         }
         g.successors(id, &mut succ);
-        for &(s, c) in &succ {
+        for &(s, c, _) in &succ {
             // The graph reads a state's swing foot from its parent: record the cheapest one.
             let n = &mut g.nodes[s as usize];
             let nd = d + c as u64;

@@ -276,7 +276,7 @@ impl DistanceToGoal {
     #[inline]
     pub fn lower_bound(&self, x: f64, y: f64) -> f64 {
         if !self.bounded {
-            return ((x - self.goal[0]).hypot(y - self.goal[1]) - self.goal_radius).max(0.0);
+            return (((x - self.goal[0]).powi(2) + (y - self.goal[1]).powi(2)).sqrt() - self.goal_radius).max(0.0);
         }
         let fx = (x - self.origin[0]) / self.cell;
         let fy = (y - self.origin[1]) / self.cell;
@@ -284,7 +284,7 @@ impl DistanceToGoal {
             return f64::INFINITY;
         }
         let d = self.dist[fy as usize * self.nx + fx as usize] as f64;
-        let euclid = ((x - self.goal[0]).hypot(y - self.goal[1]) - self.goal_radius).max(0.0);
+        let euclid = (((x - self.goal[0]).powi(2) + (y - self.goal[1]).powi(2)).sqrt() - self.goal_radius).max(0.0);
         if !d.is_finite() {
             return f64::INFINITY;
         }
@@ -297,7 +297,7 @@ impl DistanceToGoal {
     #[inline]
     pub fn foot_lower_bound(&self, x: f64, y: f64, left: bool) -> f64 {
         let g = self.feet[if left { 0 } else { 1 }];
-        let own = ((x - g[0]).hypot(y - g[1]) - self.foot_radius).max(0.0);
+        let own = (((x - g[0]).powi(2) + (y - g[1]).powi(2)).sqrt() - self.foot_radius).max(0.0);
         self.lower_bound(x, y).max(own)
     }
 

@@ -110,39 +110,35 @@ impl FootKey {
     }
 }
 
-/// One search state, 24 bytes: the support foot `F` as a packed lattice key (its world pose is
-/// recomputed from the key, see [`Graph::hold`]) with the placement that put it down, costs and
-/// links. The swing foot `G` is the parent's support (or the root's start foot); the swing's
-/// highest terrain is recomputed for the few states of a returned path.
+/// One search state, 16 bytes: the support foot `F` as a packed lattice key with the placement
+/// that put it down, `g` and the parent. Everything else is a function of the key and is
+/// recomputed where needed: the world pose ([`Graph::hold`]), the support height (terrain
+/// windows or the foothold cache), `h` (carried in the OPEN entries), the swing's highest
+/// terrain (for the states of a returned path). The swing foot `G` is the parent's support (or
+/// the root's start foot).
 #[derive(Clone, Debug)]
 pub struct Node {
     key_lo: u32,
-    /// Key bits 32..60, and the goal flag in bit 31.
+    /// Key bits 32..60 in bits 0..28; flags: goal (31), closed in this round (30), dead end (29).
     key_hi: u32,
     pub g: u32,
-    pub h: u32,
     pub parent: u32,
-    /// Support height of `F` (mm).
-    pub z_mm: i16,
-    closed_in: u16,
 }
 
+const GOAL_BIT: u32 = 1 << 31;
+const CLOSED_BIT: u32 = 1 << 30;
+const DEAD_BIT: u32 = 1 << 29;
+const KEY_HI_MASK: u32 = (1 << 29) - 1;
+
 impl Node {
-    fn new(key: u64, goal: bool, h: u32, z_mm: i16) -> Node {
-        Node {
-            key_lo: key as u32,
-            key_hi: (key >> 32) as u32 | ((goal as u32) << 31),
-            g: UNREACHED,
-            h,
-            parent: NONE,
-            z_mm,
-            closed_in: 0,
-        }
+    fn new(key: u64, goal: bool, dead: bool) -> Node {
+        let flags = if goal { GOAL_BIT } else { 0 } | if dead { DEAD_BIT } else { 0 };
+        Node { key_lo: key as u32, key_hi: (key >> 32) as u32 | flags, g: UNREACHED, parent: NONE }
     }
     /// The state key (foot key and placement).
     #[inline]
     pub fn key(&self) -> u64 {
-        self.key_lo as u64 | (((self.key_hi & 0x7fff_ffff) as u64) << 32)
+        self.key_lo as u64 | (((self.key_hi & KEY_HI_MASK) as u64) << 32)
     }
     #[inline]
     pub fn foot(&self) -> FootKey {
@@ -155,7 +151,24 @@ impl Node {
     /// Whether this state is in the goal region (feet side by side there).
     #[inline]
     pub fn goal(&self) -> bool {
-        self.key_hi >> 31 == 1
+        self.key_hi & GOAL_BIT != 0
+    }
+    /// Valid but with no path to the goal (`h` infinite): never pushed.
+    #[inline]
+    pub fn dead_end(&self) -> bool {
+        self.key_hi & DEAD_BIT != 0
+    }
+    #[inline]
+    fn closed(&self) -> bool {
+        self.key_hi & CLOSED_BIT != 0
+    }
+    #[inline]
+    fn set_closed(&mut self, closed: bool) {
+        if closed {
+            self.key_hi |= CLOSED_BIT;
+        } else {
+            self.key_hi &= !CLOSED_BIT;
+        }
     }
 }
 
@@ -336,8 +349,9 @@ pub struct Graph<'a> {
     feet: FxMap<u64, u32>,
     /// `[side][heading][placement]`: the two soles keep their gap.
     apart: Vec<bool>,
-    /// The start foot `G` of each root family.
+    /// The start foot `G` of each root family, and the root support's height (mm).
     root_other: Vec<Foothold>,
+    root_z: Vec<i16>,
     pub rejects: RejectStats,
     max_swing: f64,
     pub expansions: u64,
@@ -382,6 +396,7 @@ impl<'a> Graph<'a> {
             feet: FxMap::default(),
             apart,
             root_other: Vec::new(),
+            root_z: Vec::new(),
             rejects: RejectStats::default(),
             max_swing: model.max_swing(),
             expansions: 0,
@@ -407,6 +422,7 @@ impl<'a> Graph<'a> {
             feet: FxMap::default(),
             apart: self.apart.clone(),
             root_other: Vec::new(),
+            root_z: Vec::new(),
             rejects: RejectStats::default(),
             max_swing: self.max_swing,
             expansions: 0,
@@ -423,15 +439,31 @@ impl<'a> Graph<'a> {
         let (sin, cos) = support.yaw.sin_cos();
         self.frames.push(Frame { x: support.x, y: support.y, yaw: support.yaw, sin, cos });
         self.root_other.push(other);
-        let z = foothold_height(self.terrain, self.params, support.foot, support.x, support.y, support.yaw)?;
+        let z = match foothold_height(self.terrain, self.params, support.foot, support.x, support.y, support.yaw) {
+            Ok(z) => z,
+            Err(r) => {
+                self.frames.pop();
+                self.root_other.pop();
+                return Err(r);
+            }
+        };
+        self.root_z.push(z);
         let foot = FootKey::new(family, 0, 0, 0, support.foot == Foot::Left).expect("origin fits");
         let key = foot.state(ROOT);
-        let hold = self.world_hold(foot, z);
         let id = self.nodes.len() as u32;
-        let h = self.h(&hold, &other, ROOT);
-        self.nodes.push(Node::new(key, false, h, z));
+        let dead = self.h(&self.world_hold(foot, z), &other, ROOT) == UNREACHED;
+        self.nodes.push(Node::new(key, false, dead));
         self.index.insert(key, id, &self.nodes);
         Ok(id)
+    }
+
+    /// `h` of node `id`, recomputed from its state ([`UNREACHED`] for a dead end).
+    pub fn h_of(&self, id: u32) -> u32 {
+        let n = &self.nodes[id as usize];
+        if n.dead_end() {
+            return UNREACHED;
+        }
+        self.h(&self.hold(id), &self.other_foot(id), n.prev())
     }
 
     #[inline]
@@ -455,18 +487,34 @@ impl<'a> Graph<'a> {
     #[inline]
     pub fn hold(&self, id: u32) -> Foothold {
         let n = &self.nodes[id as usize];
-        self.world_hold(n.foot(), n.z_mm)
+        self.world_hold(n.foot(), self.z_of(n))
+    }
+
+    /// The support height (mm) of node `n`: the root's, else what the terrain windows or the
+    /// foothold cache said when the state was made (a node exists only on a valid foothold).
+    #[inline]
+    fn z_of(&self, n: &Node) -> i16 {
+        let f = n.foot();
+        if n.prev() == ROOT {
+            return self.root_z[f.family() as usize];
+        }
+        let (x, y, _) = self.world(f);
+        if let Some(z) = self.terrain.flat_window(x, y) {
+            return z;
+        }
+        self.feet.get(&f.0).map(|&r| r as u16 as i16).unwrap_or(0)
     }
 
     /// Highest terrain under the swing that put node `id`'s support down (world z, m): the
     /// support's own height for a root.
     pub fn swing_high(&self, id: u32) -> f64 {
         let n = &self.nodes[id as usize];
+        let z = self.z_of(n);
         if n.parent == NONE {
-            return n.z_mm as f64 / 1000.0;
+            return z as f64 / 1000.0;
         }
         let (hold, from) = (self.hold(id), self.other_foot_of_parent(id));
-        let top = n.z_mm.max(crate::world::mm(from.z));
+        let top = z.max(crate::world::mm(from.z));
         let (a, b) = ((from.x, from.y, from.yaw), (hold.x, hold.y, hold.yaw));
         let high = swing_clearance_swept(self.terrain, self.params, a, b, top).unwrap_or(top);
         high as f64 / 1000.0
@@ -515,7 +563,7 @@ impl<'a> Graph<'a> {
             return false;
         }
         let (mx, my) = ((f.x + g.x) / 2.0, (f.y + g.y) / 2.0);
-        (mx - self.goal.pose.x).hypot(my - self.goal.pose.y) <= self.goal.tolerance
+        dist(mx - self.goal.pose.x, my - self.goal.pose.y) <= self.goal.tolerance
             && wrap(f.yaw - self.goal.pose.yaw).abs() <= self.goal.yaw_tolerance
     }
 
@@ -541,20 +589,21 @@ impl<'a> Graph<'a> {
         }
     }
 
-    /// Expand node `id`: push `(successor, step cost)` into `out` (cleared first).
-    pub fn successors(&mut self, id: u32, out: &mut Vec<(u32, u32)>) {
+    /// Expand node `id`: push `(successor, step cost, successor's h)` into `out` (cleared first).
+    /// `h` is exact whenever the edge improves the successor's `g` from node `id`'s current `g`
+    /// (the only case a search reads it), [`UNREACHED`] otherwise.
+    pub fn successors(&mut self, id: u32, out: &mut Vec<(u32, u32, u32)>) {
         out.clear();
         self.expansions += 1;
-        let (foot, z_mm) = {
+        let (foot, z_mm, g_id) = {
             let n = &self.nodes[id as usize];
-            (n.foot(), n.z_mm)
+            (n.foot(), self.z_of(n), n.g)
         };
         let hold = self.world_hold(foot, z_mm);
         let other = self.other_foot(id);
         let placing_left = !foot.left();
         let reach = self.model.max_reach();
-        let near_goal =
-            (hold.x - self.goal.pose.x).hypot(hold.y - self.goal.pose.y) <= 2.0 * reach + self.goal.tolerance;
+        let near_goal = dist(hold.x - self.goal.pose.x, hold.y - self.goal.pose.y) <= 2.0 * reach + self.goal.tolerance;
         let clear_area =
             self.terrain.clearance(hold.x, hold.y) >= reach + self.params.sole_radius() + self.params.clearance;
         let (mut tried, mut valid) = (0usize, 0usize);
@@ -563,7 +612,7 @@ impl<'a> Graph<'a> {
             let end = self.model.set_end[level];
             for i in start..end {
                 tried += 1;
-                if self.try_step(foot, &hold, z_mm, &other, placing_left, i, false, out) {
+                if self.try_step(foot, &hold, z_mm, g_id, &other, placing_left, i, false, out) {
                     valid += 1;
                 }
             }
@@ -574,7 +623,7 @@ impl<'a> Graph<'a> {
         }
         if !clear_area {
             for i in self.model.set_end[3]..self.model.placements.len() {
-                self.try_step(foot, &hold, z_mm, &other, placing_left, i, true, out);
+                self.try_step(foot, &hold, z_mm, g_id, &other, placing_left, i, true, out);
             }
         }
     }
@@ -585,11 +634,12 @@ impl<'a> Graph<'a> {
         f: FootKey,
         support: &Foothold,
         support_z: i16,
+        support_g: u32,
         other: &Foothold,
         placing_left: bool,
         i: usize,
         step_change: bool,
-        out: &mut Vec<(u32, u32)>,
+        out: &mut Vec<(u32, u32, u32)>,
     ) -> bool {
         let bins = self.model.heading_bins as i32;
         let n_placements = self.model.placements.len();
@@ -631,7 +681,7 @@ impl<'a> Graph<'a> {
             return false;
         }
         let c = &self.options.costs;
-        let swing_mm = ((hold.x - other.x).hypot(hold.y - other.y) * 1000.0).round() as u32;
+        let swing_mm = (dist(hold.x - other.x, hold.y - other.y) * 1000.0).round() as u32;
         let clearance = self.terrain.clearance(hold.x, hold.y) - self.params.sole_radius();
         let near = if clearance < c.near_distance {
             ((1.0 - clearance.max(0.0) / c.near_distance) * c.near_obstacle as f64).round() as u32
@@ -644,21 +694,29 @@ impl<'a> Graph<'a> {
             + c.height_per_cm * (rise.unsigned_abs()).div_ceil(10)
             + near;
         let succ = match self.index.get(key, &self.nodes) {
-            Some(s) if self.nodes[s as usize].h == UNREACHED => return true, // a known dead end
+            Some(s) if self.nodes[s as usize].dead_end() => return true,
             Some(s) => s,
             None => {
                 let h = self.h(&hold, support, i as u8);
                 let s = self.nodes.len() as u32;
                 let goal = h != UNREACHED && self.is_goal(&hold, support, i as u8);
-                self.nodes.push(Node::new(key, goal, h, z));
+                self.nodes.push(Node::new(key, goal, h == UNREACHED));
                 self.index.insert(key, s, &self.nodes);
                 if h == UNREACHED {
                     return true; // valid but a dead end: no path to the goal from here
                 }
-                s
+                out.push((s, cost, h));
+                return true;
             }
         };
-        out.push((succ, cost));
+        // `h` is a function of the state (F and G follow from the key), recomputed, not stored,
+        // and only needed when this edge improves the state (else the search ignores it).
+        let h = if support_g.saturating_add(cost) < self.nodes[succ as usize].g {
+            self.h(&hold, support, i as u8)
+        } else {
+            UNREACHED
+        };
+        out.push((succ, cost, h));
         true
     }
 
@@ -692,6 +750,12 @@ impl<'a> Graph<'a> {
     }
 }
 
+/// `√(dx² + dy²)` (no overflow care needed at map scales; cheaper than `hypot`).
+#[inline]
+pub fn dist(dx: f64, dy: f64) -> f64 {
+    (dx * dx + dy * dy).sqrt()
+}
+
 /// Wrap an angle to (−π, π].
 pub fn wrap(a: f64) -> f64 {
     let mut a = a % std::f64::consts::TAU;
@@ -721,11 +785,10 @@ const SHOT_STEPS: usize = 24;
 fn goal_shot(
     graph: &mut Graph,
     id: u32,
-    iteration: u16,
     eps: f64,
     open: &mut BinaryHeap<Reverse<(u32, u32, u32)>>,
-    incons: &mut Vec<u32>,
-    succ: &mut Vec<(u32, u32)>,
+    incons: &mut Vec<(u32, u32)>,
+    succ: &mut Vec<(u32, u32, u32)>,
 ) -> Option<(u32, u32)> {
     let targets = goal_targets(graph.model.nominal_width, graph.goal.pose);
     let mut visited: Vec<u32> = vec![id];
@@ -733,8 +796,8 @@ fn goal_shot(
     for _ in 0..SHOT_STEPS {
         graph.successors(cur, succ);
         let g_cur = graph.nodes[cur as usize].g;
-        let mut best: Option<(f64, u32, u32)> = None;
-        for &(s, c) in succ.iter() {
+        let mut best: Option<(f64, u32, u32, u32)> = None;
+        for &(s, c, h) in succ.iter() {
             if visited.contains(&s) {
                 continue;
             }
@@ -745,20 +808,19 @@ fn goal_shot(
                 let t = targets[if hold.foot == Foot::Left { 0 } else { 1 }];
                 (hold.x - t[0]).hypot(hold.y - t[1]) + 0.1 * wrap(hold.yaw - graph.goal.pose.yaw).abs()
             };
-            if best.is_none_or(|(m, _, _)| metric < m) {
-                best = Some((metric, s, c));
+            if best.is_none_or(|(m, _, _, _)| metric < m) {
+                best = Some((metric, s, c, h));
             }
         }
-        let (_, s, c) = best?;
+        let (_, s, c, h) = best?;
         let ng = g_cur.saturating_add(c);
         let sn = &mut graph.nodes[s as usize];
         if ng < sn.g {
             sn.g = ng;
             sn.parent = cur;
-            if sn.closed_in == iteration {
-                incons.push(s);
+            if sn.closed() {
+                incons.push((s, h));
             } else {
-                let h = sn.h;
                 open.push(Reverse((f_key(ng, h, eps), h, s)));
             }
         }
@@ -851,21 +913,27 @@ pub fn ara_star(graph: &mut Graph, roots: &[u32], limits: Limits, t0: Instant) -
     let mut closest_h = UNREACHED;
     let mut last_progress = graph.expansions;
     let mut open: BinaryHeap<Reverse<(u32, u32, u32)>> = BinaryHeap::new();
-    let mut incons: Vec<u32> = Vec::new();
+    // INCONS: (node, h) of states improved after they were closed in this round.
+    let mut incons: Vec<(u32, u32)> = Vec::new();
     let mut succ = Vec::with_capacity(32);
-    let mut iteration = 1u16;
+    let mut rounds = 1u32;
     let mut completed_eps = f64::INFINITY;
     let key = f_key;
+    for i in 0..graph.nodes.len() {
+        graph.nodes[i].set_closed(false);
+    }
     for &r in roots {
         graph.nodes[r as usize].g = 0;
-        let h = graph.nodes[r as usize].h;
-        open.push(Reverse((key(0, h, eps), h, r)));
+        let h = graph.h_of(r);
+        if h != UNREACHED {
+            open.push(Reverse((key(0, h, eps), h, r)));
+        }
     }
     let stop;
     'outer: loop {
         // improve_path with the current ε
         loop {
-            let Some(&Reverse((fk, _, id))) = open.peek() else {
+            let Some(&Reverse((fk, h, id))) = open.peek() else {
                 stop = if best_goal.is_some() { Stop::Optimal } else { Stop::Exhausted };
                 break 'outer;
             };
@@ -874,15 +942,15 @@ pub fn ara_star(graph: &mut Graph, roots: &[u32], limits: Limits, t0: Instant) -
             }
             open.pop();
             let n = &graph.nodes[id as usize];
-            if n.closed_in == iteration || key(n.g, n.h, eps) != fk {
+            if n.closed() || key(n.g, h, eps) != fk {
                 continue; // stale entry
             }
             if limits.out_of_budget(graph.expansions) {
                 stop = Stop::Budget;
                 break 'outer;
             }
-            graph.nodes[id as usize].closed_in = iteration;
-            let (g, h) = (graph.nodes[id as usize].g, graph.nodes[id as usize].h);
+            graph.nodes[id as usize].set_closed(true);
+            let g = graph.nodes[id as usize].g;
             if h < closest_h || (h == closest_h && g < graph.nodes[closest as usize].g) {
                 if h < closest_h {
                     last_progress = graph.expansions;
@@ -900,7 +968,7 @@ pub fn ara_star(graph: &mut Graph, roots: &[u32], limits: Limits, t0: Instant) -
             if best_goal.is_none() && closest == id && last_progress == graph.expansions && graph.near_goal_for_shot(id)
             {
                 // A new best state near the goal: try to finish greedily (see `goal_shot`).
-                if let Some((s, g)) = goal_shot(graph, id, iteration, eps, &mut open, &mut incons, &mut succ)
+                if let Some((s, g)) = goal_shot(graph, id, eps, &mut open, &mut incons, &mut succ)
                     && g < goal_g
                 {
                     goal_g = g;
@@ -911,7 +979,7 @@ pub fn ara_star(graph: &mut Graph, roots: &[u32], limits: Limits, t0: Instant) -
                 }
             }
             graph.successors(id, &mut succ);
-            for &(s, c) in &succ {
+            for &(s, c, sh) in &succ {
                 let ng = g.saturating_add(c);
                 let sn = &mut graph.nodes[s as usize];
                 if ng < sn.g {
@@ -924,11 +992,10 @@ pub fn ara_star(graph: &mut Graph, roots: &[u32], limits: Limits, t0: Instant) -
                             first_solution = Some((graph.expansions, t0.elapsed().as_secs_f64()));
                         }
                     }
-                    if sn.closed_in == iteration {
-                        incons.push(s);
+                    if sn.closed() {
+                        incons.push((s, sh));
                     } else {
-                        let k = key(ng, sn.h, eps);
-                        open.push(Reverse((k, sn.h, s)));
+                        open.push(Reverse((key(ng, sh, eps), sh, s)));
                     }
                 }
             }
@@ -945,17 +1012,20 @@ pub fn ara_star(graph: &mut Graph, roots: &[u32], limits: Limits, t0: Instant) -
         }
         // Next round: lower ε, merge INCONS into OPEN, re-key, reopen every node.
         eps = (eps - opts.epsilon_step).max(1.0);
-        if eps < 1.05 || iteration >= u16::MAX - 1 {
+        if eps < 1.05 || rounds >= 10_000 {
             eps = 1.0;
         }
-        iteration += 1;
-        let mut ids: Vec<u32> = open.drain().map(|Reverse((_, _, id))| id).collect();
+        rounds += 1;
+        for i in 0..graph.nodes.len() {
+            graph.nodes[i].set_closed(false);
+        }
+        let mut ids: Vec<(u32, u32)> = open.drain().map(|Reverse((_, h, id))| (id, h)).collect();
         ids.append(&mut incons);
         ids.sort_unstable();
-        ids.dedup();
-        for id in ids {
+        ids.dedup_by_key(|e| e.0);
+        for (id, h) in ids {
             let n = &graph.nodes[id as usize];
-            open.push(Reverse((key(n.g, n.h, eps), n.h, id)));
+            open.push(Reverse((key(n.g, h, eps), h, id)));
         }
     }
     // The bound: goal cost over the smallest g + h still open or inconsistent.
@@ -965,12 +1035,9 @@ pub fn ara_star(graph: &mut Graph, roots: &[u32], limits: Limits, t0: Instant) -
         (Some(_), _) => {
             let lower = open
                 .iter()
-                .map(|Reverse((_, _, id))| *id)
+                .map(|Reverse((_, h, id))| (*id, *h))
                 .chain(incons.iter().copied())
-                .map(|id| {
-                    let n = &graph.nodes[id as usize];
-                    n.g as u64 + n.h as u64
-                })
+                .map(|(id, h)| graph.nodes[id as usize].g as u64 + h as u64)
                 .min()
                 .unwrap_or(goal_g as u64);
             (goal_g as f64 / lower.max(1) as f64).max(1.0).min(completed_eps)

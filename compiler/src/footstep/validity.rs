@@ -207,7 +207,7 @@ pub fn foothold_height_exact(terrain: &Terrain, params: &FootstepParams, sole: &
     let m = params.clearance;
     let (mut lo, mut hi) = (i32::MAX, i32::MIN);
     let mut ring: Option<(i32, f64, f64)> = None;
-    // Cells whose centres lie in the grown outer rectangle, visited over its bounding box.
+    // Cells whose centres lie in the grown outer rectangle, visited row by row over its span.
     let outer = SoleRect { rect: [r[0] - m - grow, r[1] + m + grow, r[2] - m - grow, r[3] + m + grow], ..*sole };
     let corners = outer.corners();
     let (mut x0, mut y0, mut x1, mut y1) = (f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY);
@@ -221,34 +221,69 @@ pub fn foothold_height_exact(terrain: &Terrain, params: &FootstepParams, sole: &
     if x0 < ext[0] || y0 < ext[1] || x1 > ext[2] || y1 > ext[3] {
         return Err(Reject::OffMap { x: sole.x, y: sole.y });
     }
-    let ix0 = ((x0 - map.origin[0]) / res).floor().max(0.0) as usize;
     let iy0 = ((y0 - map.origin[1]) / res).floor().max(0.0) as usize;
-    let ix1 = (((x1 - map.origin[0]) / res).floor() as usize).min(map.nx - 1);
     let iy1 = (((y1 - map.origin[1]) / res).floor() as usize).min(map.ny - 1);
+    let (in_x, in_y) = (r[0] - grow, r[3] + grow);
+    let (in_x0, in_y0) = (r[1] + grow, r[2] - grow);
+    let (out_x0, out_x1, out_y0, out_y1) = (r[0] - m - grow, r[1] + m + grow, r[2] - m - grow, r[3] + m + grow);
     for iy in iy0..=iy1 {
+        let cy = map.origin[1] + (iy as f64 + 0.5) * res;
+        // The outer rectangle's x-interval on this row of cell centres: only those cells.
+        let (mut xa, mut xb) = (f64::INFINITY, f64::NEG_INFINITY);
+        for e in 0..4 {
+            let (p, q) = (corners[e], corners[(e + 1) % 4]);
+            if (p[1] <= cy && q[1] >= cy) || (q[1] <= cy && p[1] >= cy) {
+                if (q[1] - p[1]).abs() < 1e-15 {
+                    xa = xa.min(p[0].min(q[0]));
+                    xb = xb.max(p[0].max(q[0]));
+                } else {
+                    let x = p[0] + (cy - p[1]) / (q[1] - p[1]) * (q[0] - p[0]);
+                    xa = xa.min(x);
+                    xb = xb.max(x);
+                }
+            }
+        }
+        if xa > xb {
+            continue;
+        }
+        let ix0 = ((xa - map.origin[0]) / res - 0.5).ceil().max(0.0) as usize;
+        let ix1 = ((xb - map.origin[0]) / res - 0.5).floor();
+        if ix1 < 0.0 {
+            continue;
+        }
+        let ix1 = (ix1 as usize).min(map.nx - 1);
+        let row = iy * map.nx;
+        // Foot-frame coordinates of the first cell centre, then stepped along the row.
+        let (dx, dy) = (map.origin[0] + (ix0 as f64 + 0.5) * res - sole.x, cy - sole.y);
+        let (mut lx, mut ly) = (c * dx + s * dy, -s * dx + c * dy);
+        let (step_x, step_y) = (c * res, -s * res);
         for ix in ix0..=ix1 {
-            let (cx, cy) = map.cell_center(ix, iy);
-            let (dx, dy) = (cx - sole.x, cy - sole.y);
-            let (lx, ly) = (c * dx + s * dy, -s * dx + c * dy);
-            let i = iy * map.nx + ix;
+            let i = row + ix;
             let (h, kind) = (map.height_mm[i] as i32, map.kind[i]);
-            let under = lx >= r[0] - grow && lx <= r[1] + grow && ly >= r[2] - grow && ly <= r[3] + grow;
+            let under = lx >= in_x && lx <= in_x0 && ly >= in_y0 && ly <= in_y;
             if under {
                 match kind {
                     CellKind::Standable => {}
-                    CellKind::Obstacle => return Err(Reject::OnObstacle { x: cx, y: cy }),
-                    CellKind::Unknown => return Err(Reject::OffMap { x: cx, y: cy }),
+                    CellKind::Obstacle => {
+                        let (cx, cy) = map.cell_center(ix, iy);
+                        return Err(Reject::OnObstacle { x: cx, y: cy });
+                    }
+                    CellKind::Unknown => {
+                        let (cx, cy) = map.cell_center(ix, iy);
+                        return Err(Reject::OffMap { x: cx, y: cy });
+                    }
                 }
                 lo = lo.min(h);
                 hi = hi.max(h);
-            } else {
-                let inside_ring =
-                    lx >= r[0] - m - grow && lx <= r[1] + m + grow && ly >= r[2] - m - grow && ly <= r[3] + m + grow;
+            } else if lx >= out_x0 && lx <= out_x1 && ly >= out_y0 && ly <= out_y1 {
                 let h = if kind == CellKind::Unknown { WALL_MM as i32 } else { h };
-                if inside_ring && ring.is_none_or(|(best, _, _)| h > best) {
+                if ring.is_none_or(|(best, _, _)| h > best) {
+                    let (cx, cy) = map.cell_center(ix, iy);
                     ring = Some((h, cx, cy));
                 }
             }
+            lx += step_x;
+            ly += step_y;
         }
     }
     if hi == i32::MIN {
@@ -280,44 +315,30 @@ pub fn swing_clearance(
 }
 
 /// Half the width (m) of the band a sole sweeps when its ankle moves along `(dx, dy)` while its
-/// heading turns from `yaw_from` to `yaw_to` (the short way, linearly, as the gait swings it):
-/// the sole rectangle's extent across the path, `a·|sin φ| + b·|cos φ|` for the heading `φ`
-/// relative to the path (`a`, `b` the longer half-length and half-width), at its largest over
-/// the turn. A swing in place sweeps the sole's circumscribed radius.
+/// heading turns from `yaw_from` to `yaw_to` (the short way, linearly, as the gait swings it).
+/// At heading `φ` relative to the path the sole rectangle reaches `a·|sin φ| + b·|cos φ|` across
+/// it (`a`, `b` the longer half-length and half-width); that function changes by at most
+/// `√(a² + b²)` per radian, so over the turn it stays below the larger endpoint value plus
+/// `√(a² + b²)` times half the turn, and never exceeds `√(a² + b²)` (also the value for a swing
+/// in place). No trigonometry beyond the two headings' sines and cosines.
 pub fn swept_half_width(params: &FootstepParams, dx: f64, dy: f64, yaw_from: f64, yaw_to: f64) -> f64 {
     let a = params.sole_heel.max(params.sole_toe);
     let b = params.sole_inner.max(params.sole_outer);
-    let len = dx.hypot(dy);
+    let diag = (a * a + b * b).sqrt();
+    let len = (dx * dx + dy * dy).sqrt();
     if len < 1e-9 {
-        return a.hypot(b);
+        return diag;
     }
-    let path = dy.atan2(dx);
-    let turn = {
-        let d = (yaw_to - yaw_from) % std::f64::consts::TAU;
-        if d > std::f64::consts::PI {
-            d - std::f64::consts::TAU
-        } else if d < -std::f64::consts::PI {
-            d + std::f64::consts::TAU
-        } else {
-            d
-        }
+    let (ux, uy) = (dx / len, dy / len);
+    let across = |yaw: f64| {
+        let (s, c) = yaw.sin_cos();
+        a * (ux * s - uy * c).abs() + b * (ux * c + uy * s).abs()
     };
-    let across = |phi: f64| a * phi.sin().abs() + b * phi.cos().abs();
-    let (p0, p1) = {
-        let p0 = yaw_from - path;
-        if turn >= 0.0 { (p0, p0 + turn) } else { (p0 + turn, p0) }
-    };
-    let mut w = across(p0).max(across(p1));
-    // The band peaks where the sole's diagonal lies across the path (φ = ±atan(a/b) mod π).
-    let peak = a.atan2(b);
-    for base in [peak, std::f64::consts::PI - peak] {
-        let pi = std::f64::consts::PI;
-        let k = ((p0 - base) / pi).ceil();
-        if base + k * pi <= p1 {
-            w = a.hypot(b);
-        }
+    let mut turn = (yaw_to - yaw_from).abs() % std::f64::consts::TAU;
+    if turn > std::f64::consts::PI {
+        turn = std::f64::consts::TAU - turn;
     }
-    w
+    (across(yaw_from).max(across(yaw_to)) + diag * turn / 2.0).min(diag)
 }
 
 /// [`swing_clearance`] for a sole that also turns: the corridor is the band the sole sweeps
@@ -348,7 +369,7 @@ fn corridor_clearance(
     }
     let tol = terrain.tol_mm;
     let (dx, dy) = (to.0 - from.0, to.1 - from.1);
-    let len = dx.hypot(dy);
+    let len = (dx * dx + dy * dy).sqrt();
     let res = map.resolution;
     let (ux, uy) = if len > 1e-12 { (dx / len, dy / len) } else { (1.0, 0.0) };
     let grow = 0.5 * res * (ux.abs() + uy.abs()) + 1e-9;
