@@ -452,13 +452,13 @@ pub fn crouch_needed(
 }
 
 /// Knots `(t, m below the nominal pelvis height)` of the walking crouch from the per-sample need
-/// (`needed`, [`crouch_needed`]): a knot at every phase boundary and at the sixths of every single
-/// support and the thirds of every other phase (≈ 0.2 s apart in Tab. 1). Between knots the crouch
+/// (`needed`, [`crouch_needed`]): a knot at every phase boundary and at the thirds of every single
+/// support and the halves of every other phase (≈ 0.3–0.47 s apart in Tab. 1). Between knots the crouch
 /// is a minimum-jerk segment (C², at rest at every knot: a weighted mean `A (1 − s) + B s` of its
 /// two knots with `s` rising from 0 to 1), so raising a knot never lowers the curve anywhere. Each
-/// knot starts at the need at its time and both knots of a segment are raised by the largest
-/// shortfall on it, which leaves the crouch at least the need everywhere and within one segment of
-/// it: the pelvis comes down only around the steps that need it (long steps, steps up and down)
+/// knot starts at the need at its time and the knots of each segment are raised (the earlier, the
+/// later or both, whichever raises least) until the segment covers the need, which leaves the
+/// crouch at least the need everywhere and within one segment of it: the pelvis comes down only around the steps that need it (long steps, steps up and down)
 /// and only as far and as long as they need it, so a flat walk before a flight of stairs is not
 /// crouched for the stairs and the trailing leg is not left folded after a step down. Zero at both
 /// ends (the robot stands).
@@ -484,10 +484,33 @@ pub fn crouch_knots(tl: &Timeline, needed: &[f64]) -> Vec<(f64, f64)> {
     for i in 0..last {
         let (t0, t1) = (times[i], times[i + 1]);
         let q = Quintic::rest_to_rest(t0, value[i], t1, value[i + 1]);
-        let short = (index(t0)..=index(t1)).map(|k| needed[k] - q.eval(k as f64 * dt).p).fold(0.0, f64::max);
-        if short > 0.0 {
-            value[i] += short;
-            value[i + 1] += short;
+        // Shortfall f and the weight w of the later knot at each sample of the segment: raising
+        // the knots by (δa, δb) raises the curve there by δa (1 − w) + δb w. Of raising only the
+        // earlier knot, only the later one, or both equally, the least total raise that covers
+        // every shortfall: after a peak of the need that is the earlier knot (the peak's own), so
+        // the crouch does not linger into the next segment.
+        let (mut both, mut only_a, mut only_b) = (0.0_f64, 0.0_f64, 0.0_f64);
+        for k in index(t0)..=index(t1) {
+            let t = k as f64 * dt;
+            let f = needed[k] - q.eval(t).p;
+            if f <= 0.0 {
+                continue;
+            }
+            let w = ((t - t0) / (t1 - t0)).clamp(0.0, 1.0);
+            let w = w * w * w * (10.0 - 15.0 * w + 6.0 * w * w);
+            both = both.max(f);
+            only_a = if w < 1.0 - 1e-6 { only_a.max(f / (1.0 - w)) } else { f64::INFINITY };
+            only_b = if w > 1e-6 { only_b.max(f / w) } else { f64::INFINITY };
+        }
+        if both > 0.0 {
+            if only_a <= only_b && only_a <= 2.0 * both {
+                value[i] += only_a;
+            } else if only_b <= 2.0 * both {
+                value[i + 1] += only_b;
+            } else {
+                value[i] += both;
+                value[i + 1] += both;
+            }
         }
     }
     times.into_iter().zip(value).collect()
