@@ -213,7 +213,7 @@ impl Default for PlanOptions {
             goal_tolerance: 0.04,
             goal_yaw_tolerance: 0.1,
             seed: 0x7468_6269_7032,
-            stagnation_expansions: 5_000,
+            stagnation_expansions: 3_000,
             costs: StepCosts { step: 1000, turn: 60, height_per_cm: 100, near_obstacle: 300, near_distance: 0.03 },
         }
     }

@@ -35,6 +35,8 @@ const CONNECT_RADIUS: f64 = 0.8;
 const CONNECT_EXPANSIONS: u64 = 3_000;
 /// Budget of the guided search that shortens a found route.
 const REFINE_EXPANSIONS: u64 = 20_000;
+/// ε of the guided search (2 beat 1.5 and 5 on narrow, minimum and the U: fewest expansions).
+const REFINE_EPSILON: f64 = 2.0;
 /// Half-width of the corridor around the RRT's route that guides it (m).
 const REFINE_CORRIDOR: f64 = 0.35;
 /// Draws of a free target before falling back to the goal.
@@ -294,7 +296,7 @@ fn refine(graph: &Graph, route: &[(Foothold, f64)], budget: u64, t0: Instant) ->
         &corridor,
         REFINE_CORRIDOR,
     );
-    let options = PlanOptions { epsilon_step: 0.0, ..graph.options.clone() };
+    let options = PlanOptions { initial_epsilon: REFINE_EPSILON, epsilon_step: 0.0, ..graph.options.clone() };
     let mut local = graph.with_goal(&options, &guide, graph.goal);
     let mut starts = Vec::new();
     for &r in &roots {

@@ -16,7 +16,12 @@
 //! ends with the feet side by side, and needs no shuffle steps.
 //!
 //! Ties are broken by `f`, then lower `h`, then creation order: the same input gives the same
-//! plan. Memory: one node (~72 B) plus one index entry (~24 B) per generated state.
+//! plan.
+//!
+//! Memory per generated state: a 16-byte node (in fixed chunks, so growing never copies), 8–16
+//! bytes of index (`u32` slots, load ≤ 1/2) and a 12-byte OPEN entry per push; foothold checks the
+//! terrain windows could not decide are cached (16 bytes each). About 3.4 states are generated
+//! per expansion: ~100–150 B per expansion in all (the bench's 2 s runs peak at 15–45 MB).
 
 use super::heuristic::DistanceToGoal;
 use super::model::{TransitionModel, escalate};
