@@ -118,18 +118,20 @@ impl DistanceToGoal {
         let (fnx, fny) = (map.nx, map.ny);
         // A "tall" cell is one no swing clears: unknown, a wall, or higher than any standable
         // surface plus the step-over height.
-        let tall = |i: usize| match map.kind[i] {
-            CellKind::Standable => false,
-            CellKind::Obstacle => map.height_mm[i] == WALL_MM || (map.height_mm[i] as i32) > limit,
-            CellKind::Unknown => true,
-        };
+        let tall: Vec<bool> = (0..fnx * fny)
+            .map(|i| match map.kind[i] {
+                CellKind::Standable => false,
+                CellKind::Obstacle => map.height_mm[i] == WALL_MM || (map.height_mm[i] as i32) > limit,
+                CellKind::Unknown => true,
+            })
+            .collect();
         // Every ankle position lies on a swing segment, whose corridor holds every cell centre
         // closer than `half_width`: an ankle is never that close to a tall cell's centre. A fine
         // cell is blocked when even its farthest point (half a diagonal from its centre) is
         // closer. The nearest tall cell to a free cell borders a free cell, so only border
         // cells need stamping.
         let reach = half_width - map.resolution * std::f64::consts::FRAC_1_SQRT_2;
-        let mut blocked: Vec<bool> = (0..fnx * fny).map(tall).collect();
+        let mut blocked = tall.clone();
         if reach > 0.0 {
             let r_cells = (reach / map.resolution).ceil() as i64;
             let r2 = (reach / map.resolution).powi(2);
@@ -141,27 +143,24 @@ impl DistanceToGoal {
                     }
                 }
             }
-            let mut border = Vec::new();
             for iy in 0..fny {
                 for ix in 0..fnx {
                     let i = iy * fnx + ix;
-                    if !tall(i) {
+                    if !tall[i] {
                         continue;
                     }
-                    let free_next = (ix > 0 && !tall(i - 1))
-                        || (ix + 1 < fnx && !tall(i + 1))
-                        || (iy > 0 && !tall(i - fnx))
-                        || (iy + 1 < fny && !tall(i + fnx));
-                    if free_next {
-                        border.push((ix as i64, iy as i64));
+                    let free_next = (ix > 0 && !tall[i - 1])
+                        || (ix + 1 < fnx && !tall[i + 1])
+                        || (iy > 0 && !tall[i - fnx])
+                        || (iy + 1 < fny && !tall[i + fnx]);
+                    if !free_next {
+                        continue;
                     }
-                }
-            }
-            for (bx, by) in border {
-                for &(dx, dy) in &stamp {
-                    let (qx, qy) = (bx + dx, by + dy);
-                    if qx >= 0 && qy >= 0 && (qx as usize) < fnx && (qy as usize) < fny {
-                        blocked[qy as usize * fnx + qx as usize] = true;
+                    for &(dx, dy) in &stamp {
+                        let (qx, qy) = (ix as i64 + dx, iy as i64 + dy);
+                        if qx >= 0 && qy >= 0 && (qx as usize) < fnx && (qy as usize) < fny {
+                            blocked[qy as usize * fnx + qx as usize] = true;
+                        }
                     }
                 }
             }
