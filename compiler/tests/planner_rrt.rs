@@ -106,7 +106,7 @@ fn heuristic_bound_holds_next_to_walls_and_sees_the_foot_width() {
     let options = PlanOptions::default();
     let half = params.sole_inner.max(params.sole_outer);
     for (name, decl, planner, deadline) in [
-        ("narrow", scenario("narrow").unwrap(), PlannerChoice::AStar, 2.0),
+        ("narrow", scenario("narrow").unwrap(), PlannerChoice::Auto, 0.3),
         ("minimum", scenario("minimum").unwrap(), PlannerChoice::Rrt, 0.3),
         ("trap", trap(), PlannerChoice::Rrt, 0.3),
     ] {

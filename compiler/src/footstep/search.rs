@@ -857,8 +857,8 @@ pub struct Limits {
     pub max_expansions: u64,
     /// Wall-clock stop (None: none).
     pub wall: Option<(Instant, f64)>,
-    /// Stop (to hand over to RRT) after this many expansions without a better best-h node,
-    /// while no goal has been found.
+    /// Stop (to hand over to RRT) after this many expansions without a better best-h node, or
+    /// twice as many in all, while no goal has been found.
     pub stagnation: Option<u64>,
     /// Stop at the first plan found (the RRT's local searches), whatever its bound.
     pub first_plan: bool,
@@ -963,9 +963,11 @@ pub fn ara_star(graph: &mut Graph, roots: &[u32], limits: Limits, t0: Instant) -
                 closest_h = h;
                 closest = id;
             }
+            // Stagnation: no better state for a window, or no plan after two windows' worth of
+            // slow progress (a narrow passage draws A* along the wall for a long time).
             if let Some(window) = limits.stagnation
                 && best_goal.is_none()
-                && graph.expansions - last_progress > window
+                && (graph.expansions - last_progress > window || graph.expansions > 2 * window)
             {
                 stop = Stop::Stagnated;
                 break 'outer;
