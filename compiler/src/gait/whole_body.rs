@@ -25,6 +25,9 @@ pub const TRACKING_TOLERANCE: f64 = 0.001;
 pub const MAX_CORRECTIONS: usize = 8;
 /// Sample stride of the coarse correction passes (4 × 5 ms = 20 ms).
 pub const COARSE_STRIDE: usize = 4;
+/// Coarse tracking error (m) below which the coarse passes take their differences at the control
+/// rate (IK at each coarse sample's two neighbours too).
+pub const COARSE_EXACT_BELOW: f64 = 0.05;
 /// Coarse tracking error (m) below which one more correction goes straight to the full-rate passes.
 pub const COARSE_HANDOFF: f64 = 0.002;
 /// Preview horizon (s).
@@ -286,23 +289,44 @@ pub fn generate(model: &Model, tl: &Timeline, options: &WholeBodyOptions) -> Res
     // the cost; the full-rate passes below then start from it, and only those make the motion.
     let coarse: Vec<usize> = (0..n).step_by(COARSE_STRIDE).collect();
     if n >= 8 * COARSE_STRIDE {
-        let mut poses = vec![(Isometry3::identity(), [0.0; NQ]); coarse.len()];
+        let mut poses = vec![[(Isometry3::identity(), [0.0; NQ]); 3]; coarse.len()];
         let mut zmps = vec![[0.0; 2]; coarse.len()];
         let mut best = f64::INFINITY;
         let mut saved = (corr_x.clone(), corr_y.clone());
         for _ in 0..MAX_CORRECTIONS {
+            // Once the error is down to a few millimetres, each coarse sample is computed with its
+            // two neighbours at the control rate, so its velocities, accelerations and ZMP are
+            // exactly those of a full-rate pass (before, differences over the coarse grid are
+            // close enough, at a third of the IK).
+            let exact = best < COARSE_EXACT_BELOW;
             {
                 let (cxr, cyr) = (&corr_x, &corr_y);
-                par_fill(model, &mut poses, threads, &|j, _| pose_at(coarse[j], cxr, cyr))?;
+                par_fill(model, &mut poses, threads, &|j, _| {
+                    let k = coarse[j];
+                    let mid = pose_at(k, cxr, cyr)?;
+                    if !exact {
+                        return Ok([mid, mid, mid]);
+                    }
+                    Ok([pose_at(k.saturating_sub(1), cxr, cyr)?, mid, pose_at((k + 1).min(n - 1), cxr, cyr)?])
+                })?;
             }
-            let h = COARSE_STRIDE as f64 * dt;
-            let last = coarse.len() - 1;
             let (poses_r, feet) = (&poses, &feet);
+            let last = coarse.len() - 1;
             par_fill(model, &mut zmps, threads, &|j, data| -> Result<_, ()> {
-                let (jp, jn) = (j.saturating_sub(1), (j + 1).min(last));
-                let yaws = [yaw[coarse[jp]], yaw[coarse[j]], yaw[coarse[jn]]];
-                let (cfg, v, a) = differentiate_sample([&poses_r[jp], &poses_r[j], &poses_r[jn]], yaws, h);
-                Ok(multibody_zmp(model, data, &cfg, &v, &a, &feet[coarse[j]]).0)
+                let k = coarse[j];
+                let (p, y, h) = if exact {
+                    let q = &poses_r[j];
+                    ([&q[0], &q[1], &q[2]], [yaw[k.saturating_sub(1)], yaw[k], yaw[(k + 1).min(n - 1)]], dt)
+                } else {
+                    let (jp, jn) = (j.saturating_sub(1), (j + 1).min(last));
+                    (
+                        [&poses_r[jp][1], &poses_r[j][1], &poses_r[jn][1]],
+                        [yaw[coarse[jp]], yaw[k], yaw[coarse[jn]]],
+                        COARSE_STRIDE as f64 * dt,
+                    )
+                };
+                let (cfg, v, a) = differentiate_sample(p, y, h);
+                Ok(multibody_zmp(model, data, &cfg, &v, &a, &feet[k]).0)
             })
             .expect("infallible");
             let mut worst: f64 = 0.0;
