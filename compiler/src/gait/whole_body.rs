@@ -514,9 +514,10 @@ pub fn crouch_knots(tl: &Timeline, needed: &[f64]) -> Vec<(f64, f64)> {
         // every shortfall: after a peak of the need that is the earlier knot (the peak's own), so
         // the crouch does not linger into the next segment.
         let (mut both, mut only_a, mut only_b) = (0.0_f64, 0.0_f64, 0.0_f64);
-        for k in index(t0)..=index(t1) {
-            let t = k as f64 * dt;
-            let f = needed[k] - q.eval(t).p;
+        let first = index(t0);
+        for (off, &need) in needed[first..=index(t1)].iter().enumerate() {
+            let t = (first + off) as f64 * dt;
+            let f = need - q.eval(t).p;
             if f <= 0.0 {
                 continue;
             }
