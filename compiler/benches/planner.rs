@@ -4,6 +4,9 @@
 //! apart) plus 30 m × 15 m maps for scaling. Timing uses the wall clock (`Budget::WallClock`,
 //! deadline 2 s) and the median of `RUNS` runs; memory is the peak of heap bytes allocated during
 //! a run (a counting global allocator), with the per-map precomputation reported apart.
+//! `first exp` is the expansion count at the first plan (deterministic, unlike the times on a
+//! shared machine). The A* scenarios run the anytime search for the whole 2 s, so their
+//! expansions and peak memory grow with the machine's speed.
 
 // The counting allocator must implement the unsafe `GlobalAlloc` trait.
 #![allow(unsafe_code)]
@@ -86,6 +89,7 @@ fn ms(v: Option<f64>) -> String {
 
 struct Row {
     first: Option<f64>,
+    first_expansions: Option<u64>,
     optimal: Option<f64>,
     expansions: u64,
     steps: usize,
@@ -128,6 +132,7 @@ fn run(map: &GridMap, planner: PlannerChoice, start: Pose2, goal: Pose2) -> (Vec
         let peak = PEAK.load(Ordering::Relaxed) - base;
         rows.push(Row {
             first: out.first_solution.map(|f| f.1),
+            first_expansions: out.first_solution.map(|f| f.0),
             optimal: out.optimal_at.map(|f| f.1),
             expansions: out.report.expansions,
             steps: out.report.steps,
@@ -153,11 +158,12 @@ fn print(name: &str, map: &GridMap, planner: PlannerChoice, start: Pose2, goal: 
     let peak = rows.iter().map(|r| r.peak).max().unwrap_or(0);
     let eps = if r.eps.is_finite() { format!("{:.2}", r.eps) } else { "∞".into() };
     println!(
-        "| {name:<22} | {:>8} | {:>7.1} | {:>6.1} | {:>8} | {:>8} | {:>11} | {:>5} | {:>5} | {:>8.0} | {:>7.1} | {:>4} |",
+        "| {name:<22} | {:>8} | {:>7.1} | {:>6.1} | {:>8} | {:>9} | {:>8} | {:>11} | {:>5} | {:>5} | {:>8.0} | {:>7.1} | {:>4} |",
         format!("{planner:?}→{}", r.planner),
         pre * 1000.0,
         pre_mem as f64 / 1e6,
         ms(first),
+        r.first_expansions.map(|e| e.to_string()).unwrap_or_else(|| "—".into()),
         ms(opt),
         r.expansions,
         eps,
@@ -174,10 +180,10 @@ fn main() {
     );
     println!();
     println!(
-        "| scenario               | planner  | pre ms  | pre MB | first ms | ε=1 ms   | expansions  | ε     | steps | cost     | peak MB | ok   |"
+        "| scenario               | planner  | pre ms  | pre MB | first ms | first exp | ε=1 ms   | expansions  | ε     | steps | cost     | peak MB | ok   |"
     );
     println!(
-        "|------------------------|----------|---------|--------|----------|----------|-------------|-------|-------|----------|---------|------|"
+        "|------------------------|----------|---------|--------|----------|-----------|----------|-------------|-------|-------|----------|---------|------|"
     );
     for name in SCENARIOS {
         let decl = scenario(name).unwrap();
