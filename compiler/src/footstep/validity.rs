@@ -411,6 +411,12 @@ fn corridor_clearance(
         [to.0 + ux * a - uy * w, to.1 + uy * a + ux * w],
         [from.0 - ux * a - uy * w, from.1 - uy * a + ux * w],
     ];
+    // The highest cell, or the first one (in row order) the swing cannot clear: the scan stops
+    // there.
+    let blocks = |h: i16| {
+        let above = h as i32 - z_top as i32;
+        above > tol as i32 && above as f64 / 1000.0 > params.step_over_height + 1e-9
+    };
     let mut best: Option<(i16, f64, f64)> = None;
     for_cells_in_quad(map, &quad, |ix, iy| {
         let i = iy * map.nx + ix;
@@ -419,12 +425,11 @@ fn corridor_clearance(
             let (cx, cy) = map.cell_center(ix, iy);
             best = Some((h, cx, cy));
         }
-        true
+        !blocks(h)
     });
     let (h, x, y) = best.unwrap_or((z_top, from.0, from.1));
-    let above = h as i32 - z_top as i32;
-    if above > tol as i32 && above as f64 / 1000.0 > params.step_over_height + 1e-9 {
-        return Err(Reject::SwingBlocked { x, y, above: above as f64 / 1000.0 });
+    if blocks(h) {
+        return Err(Reject::SwingBlocked { x, y, above: (h as i32 - z_top as i32) as f64 / 1000.0 });
     }
     Ok(h.max(z_top))
 }
