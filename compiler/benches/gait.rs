@@ -29,7 +29,13 @@ fn main() {
         let (tl, motion) = pipeline::generate_with_threads(&model, &fx.mission, &fx.plan, threads).expect("generates");
         let (_report, diags) =
             verify::verify_with_threads(&model, &fx.mission, &tl, &motion, &schedule, &|_, _| 0.0, threads);
-        println!("{} samples, {} passes, {} diagnostics", motion.len(), motion.tracking_history.len(), diags.len());
+        println!(
+            "{} samples, {} coarse + {} full-rate passes, {} diagnostics",
+            motion.len(),
+            motion.coarse_history.len(),
+            motion.tracking_history.len(),
+            diags.len()
+        );
         return;
     }
     println!("worker threads: {}", compiler::gait::whole_body::worker_threads(threads));
@@ -38,6 +44,7 @@ fn main() {
         "{:>6} {:>8} {:>10} {:>10} {:>10} {:>10} {:>9} {:>12}",
         "steps", "samples", "gait ms", "verify ms", "total ms", "µs/sample", "passes", "ZMP err mm"
     );
+    println!("{:>6} {:>8} {:>10} {:>10} {:>10} {:>10} {:>9} {:>12}", "", "", "", "", "", "", "20ms+5ms", "");
     for steps in [4usize, 8, 16, 32] {
         let fx = straight_walk(steps, 0.16, tab1);
         let runs = if steps <= 8 { 7 } else { 5 };
@@ -70,7 +77,7 @@ fn main() {
             median(tv),
             total,
             total * 1e3 / m.len() as f64,
-            m.tracking_history.len(),
+            format!("{}+{}", m.coarse_history.len(), m.tracking_history.len()),
             m.max_tracking_error() * 1e3
         );
     }
