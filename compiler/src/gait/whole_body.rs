@@ -799,3 +799,93 @@ fn refine_leg(
     }
     None
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::gait::timeline::{self, SoleGeometry};
+    use crate::plan::{Action, Foothold, MotionPlan, PlannedAction};
+
+    fn timeline_of(steps: usize) -> Timeline {
+        let gait = crate::footstep::scenarios::default_gait();
+        let foot = |foot: Foot, x: f64| Foothold {
+            foot,
+            x,
+            y: if foot == Foot::Left { 0.05 } else { -0.05 },
+            z: 0.0,
+            yaw: 0.0,
+        };
+        let actions = (0..steps)
+            .map(|i| {
+                let f = if i % 2 == 0 { Foot::Left } else { Foot::Right };
+                PlannedAction {
+                    action: Action::Step { to: foot(f, 0.16 * (i + 1) as f64), obstacle_height: 0.0 },
+                    statement: 0,
+                }
+            })
+            .collect();
+        let plan = MotionPlan { start: [foot(Foot::Left, 0.0), foot(Foot::Right, 0.0)], actions, navigation: vec![] };
+        let sole = SoleGeometry { heel: 0.045, toe: 0.085, inner: 0.03, outer: 0.045, ankle_height: 0.035 };
+        timeline::build(&plan, &[&gait], &sole, 0.005).expect("timeline")
+    }
+
+    #[test]
+    fn crouch_covers_any_need_and_rests_at_both_ends() {
+        let tl = timeline_of(6);
+        let n = tl.sample_count;
+        let dt = tl.dt;
+        // Smooth bumps, a square wave with jumps and isolated spikes, zero while standing at the ends.
+        let needed: Vec<f64> = (0..n)
+            .map(|k| {
+                let t = k as f64 * dt;
+                if t < 1.0 || t > tl.duration() - 1.0 {
+                    return 0.0;
+                }
+                let bump = 0.03 * (t * 2.3).sin().max(0.0).powi(3);
+                let square = if (k / 97) % 5 == 0 { 0.02 } else { 0.0 };
+                let spike = if k % 613 == 0 { 0.05 } else { 0.0 };
+                bump + square + spike
+            })
+            .collect();
+        let knots = crouch_knots(&tl, &needed);
+        let mut c = Vec::new();
+        Timeline::sample_scalar(&knots, dt, n, &mut c);
+        for k in 0..n {
+            assert!(c[k].p >= needed[k] - 1e-12, "crouch {} below the need {} at sample {k}", c[k].p, needed[k]);
+        }
+        let max_need = needed.iter().copied().fold(0.0, f64::max);
+        let max_crouch = c.iter().map(|p| p.p).fold(0.0, f64::max);
+        assert!(max_crouch <= 2.0 * max_need, "crouch {max_crouch} vs need {max_need}");
+        for end in [c[0], c[n - 1]] {
+            assert!(end.p.abs() < 1e-12 && end.v.abs() < 1e-12 && end.a.abs() < 1e-9, "not at rest: {end:?}");
+        }
+        // No need, no crouch.
+        let none = crouch_knots(&tl, &vec![0.0; n]);
+        assert!(none.iter().all(|k| k.1 == 0.0));
+    }
+
+    #[test]
+    fn crouch_need_is_zero_standing_and_grows_with_the_feet_apart() {
+        let model = Model::thbip2().expect("robot");
+        let tl = timeline_of(2);
+        let standing = model.standing_config();
+        let pelvis = standing.base.translation.vector;
+        let mut data = Data::new(&model);
+        robot::forward_kinematics(&model, &mut data, &standing);
+        // Standing posture over its own feet: no crouch needed.
+        let feet = tl.feet(0.0);
+        let mut out = Vec::new();
+        crouch_needed(&model, &[feet], &[[pelvis.x, pelvis.y]], &[0.0], &[pelvis.z], &mut out);
+        assert_eq!(out, vec![0.0]);
+        // The same feet with the pelvis 15 cm ahead: the legs must reach back, the pelvis comes down
+        // by what puts the hip exactly CROUCH_REACH of the leg from the farther ankle.
+        crouch_needed(&model, &[feet], &[[pelvis.x + 0.15, pelvis.y]], &[0.0], &[pelvis.z], &mut out);
+        let leg = model.leg(Foot::Left);
+        let r = CROUCH_REACH * (leg.thigh + leg.shank);
+        let a = feet[0].ankle;
+        let hip = [pelvis.x + 0.15 + leg.hip.x, pelvis.y + leg.hip.y];
+        let d2 = (a[0] - hip[0]).powi(2) + (a[1] - hip[1]).powi(2);
+        let expected = pelvis.z - (a[2] + (r * r - d2).sqrt() - leg.hip.z);
+        assert!(out[0] > 0.005 && (out[0] - expected).abs() < 1e-12, "need {} vs {expected}", out[0]);
+    }
+}
