@@ -826,7 +826,7 @@ fn goal_shot(
             if sn.closed() {
                 incons.push((s, h));
             } else {
-                open.push(Reverse((f_key(ng, h, eps), h, s)));
+                push_open(open, Reverse((f_key(ng, h, eps), h, s)));
             }
         }
         if graph.nodes[s as usize].goal() {
@@ -836,6 +836,17 @@ fn goal_shot(
         cur = s;
     }
     None
+}
+
+/// Push onto OPEN, growing it by a quarter rather than doubling: OPEN is the largest buffer
+/// of a long search, and a doubling leaves up to half of it unused (and both buffers alive
+/// while it moves).
+#[inline]
+fn push_open(open: &mut BinaryHeap<Reverse<(u32, u32, u32)>>, entry: Reverse<(u32, u32, u32)>) {
+    if open.len() == open.capacity() {
+        open.reserve_exact(open.len() / 4 + 1024);
+    }
+    open.push(entry);
 }
 
 /// The priority `g + ⌊ε·h⌋` of ARA*.
@@ -931,7 +942,7 @@ pub fn ara_star(graph: &mut Graph, roots: &[u32], limits: Limits, t0: Instant) -
         graph.nodes[r as usize].g = 0;
         let h = graph.h_of(r);
         if h != UNREACHED {
-            open.push(Reverse((key(0, h, eps), h, r)));
+            push_open(&mut open, Reverse((key(0, h, eps), h, r)));
         }
     }
     let stop;
@@ -1002,7 +1013,7 @@ pub fn ara_star(graph: &mut Graph, roots: &[u32], limits: Limits, t0: Instant) -
                     if sn.closed() {
                         incons.push((s, sh));
                     } else {
-                        open.push(Reverse((key(ng, sh, eps), sh, s)));
+                        push_open(&mut open, Reverse((key(ng, sh, eps), sh, s)));
                     }
                 }
             }
@@ -1032,7 +1043,7 @@ pub fn ara_star(graph: &mut Graph, roots: &[u32], limits: Limits, t0: Instant) -
         ids.dedup_by_key(|e| e.0);
         for (id, h) in ids {
             let n = &graph.nodes[id as usize];
-            open.push(Reverse((key(n.g, h, eps), h, id)));
+            push_open(&mut open, Reverse((key(n.g, h, eps), h, id)));
         }
     }
     // The bound: goal cost over the smallest g + h still open or inconsistent.
