@@ -156,7 +156,7 @@ impl FootstepParams {
 pub enum Budget {
     /// Deterministic: a deadline of `d` seconds allows `d * rate` node expansions, so the same
     /// input gives the same plan on any machine. `rate` is rated from the planner benchmark on
-    /// the project's 2-core machine (100 000/s, below the ~180 000/s measured; see
+    /// the project's 2-core machine (100 000/s; 110–180 k/s measured for A*, 70–140 k/s for RRT; see
     /// `docs/errors/E0407.md`). With a finite `wall_factor` the
     /// wall clock is also watched, as a safety stop at `wall_factor * d` (which gives up
     /// determinism on a slow machine); the default is infinite.
