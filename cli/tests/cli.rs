@@ -74,8 +74,11 @@ fn build_writes_a_verified_bundle_that_plays_and_a_tampered_one_is_refused() {
 #[test]
 fn a_rejected_build_writes_nothing() {
     let dir = scratch("rejected");
-    let bundle = dir.join("stairs.thb");
-    assert_eq!(code(&thbipc(&["build", "examples/stairs.walk", "-o", bundle.to_str().unwrap()])), 1);
+    let bundle = dir.join("too_fast.thb");
+    // Rejected late, by the verifier, after the whole motion was generated.
+    let out = thbipc(&["build", "cli/tests/fixtures/too_fast.walk", "-o", bundle.to_str().unwrap()]);
+    assert_eq!(code(&out), 1);
+    assert!(String::from_utf8_lossy(&out.stderr).contains("E0502"), "{}", String::from_utf8_lossy(&out.stderr));
     assert!(std::fs::read_dir(&dir).unwrap().next().is_none(), "a rejected build left files behind");
 }
 
