@@ -1,6 +1,7 @@
-//! `climb stairs` becomes checked footsteps on any tread depth the robot can stand on: treads
-//! deeper than its reach get a walk to the tread's front before each step up, and no step is
-//! ever longer than the robot's reach.
+//! Motion statements become footsteps that the independent checker accepts. `climb stairs` works
+//! on any tread depth the robot can stand on: treads deeper than its reach get a walk to the
+//! tread's front before each step up, and no step is ever longer than the robot's reach. Turns and
+//! side steps among posts never swing a sole through one.
 
 mod common;
 
@@ -101,4 +102,60 @@ fn going_down_deep_treads_also_stays_within_reach() {
     let reach = TransitionModel::stdlib("thbip2").unwrap().reachable.max_forward;
     let lengths = step_lengths(&out);
     assert!(lengths.iter().all(|d| d.abs() <= reach + 1e-9), "{lengths:?}");
+}
+
+/// xorshift64*: deterministic, no dependency.
+struct Rng(u64);
+
+impl Rng {
+    fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        lo + (hi - lo) * ((self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 / (1u64 << 53) as f64)
+    }
+}
+
+/// Random turns, side steps and walks among thin tall posts: every step the lowering accepts
+/// passes the independent checker, which samples the whole sole along the swing (turning with
+/// it), so a toe or heel never sweeps through a post even where the ankle's path stays clear.
+#[test]
+fn steps_among_posts_never_sweep_a_sole_through_one() {
+    let mut rng = Rng(0x5eed);
+    let (mut accepted, mut rejected) = (0, 0);
+    for case in 0..150 {
+        let posts: Vec<Feature> = (0..4)
+            .map(|_| Feature {
+                kind: FeatureKind::Box {
+                    center: [rng.range(0.7, 1.3), rng.range(0.7, 1.3)],
+                    size: [rng.range(0.01, 0.03), rng.range(0.01, 0.03)],
+                    yaw: 0.0,
+                    height: 0.5,
+                },
+                span: Default::default(),
+            })
+            .collect();
+        let motions: Vec<Motion> = (0..4)
+            .map(|_| match (rng.range(0.0, 3.0)) as u32 {
+                0 => Motion::Turn { angle: rng.range(-1.6, 1.6) },
+                1 => Motion::Sidestep { distance: rng.range(-0.2, 0.2) },
+                _ => Motion::Walk { distance: rng.range(-0.2, 0.3), direction: 0.0 },
+            })
+            .collect();
+        let decl = map_decl("posts", [2.0, 2.0], 0.01, posts);
+        let map = GridMap::from_decl(&decl, &|p| std::fs::read(p)).unwrap();
+        let m = mission(Some(decl), Pose2 { x: 1.0, y: 1.0, yaw: rng.range(-3.1, 3.1) }, motions);
+        let params = FootstepParams::default();
+        let out = plan_mission_detailed(&m, &map, &params, &PlanOptions::default());
+        if out.diagnostics.iter().any(|d| d.code == "E0403") {
+            continue; // a post under the start pose
+        }
+        let model = TransitionModel::stdlib("thbip2").unwrap();
+        if let Err(e) = common::check_plan(&map, &params, &model, &out.plan, &|_| false) {
+            panic!("case {case}: the lowering accepted a step the checker refuses: {e}");
+        }
+        if out.diagnostics.is_empty() { accepted += 1 } else { rejected += 1 }
+    }
+    // Both outcomes occur, so the property was exercised on accepted and on refused steps.
+    assert!(accepted > 10 && rejected > 10, "accepted {accepted}, rejected {rejected}");
 }

@@ -12,7 +12,7 @@ use super::model::TransitionModel;
 use super::navigate::{NavOutcome, navigate};
 use super::params::{FootstepParams, PlanOptions};
 use super::search::wrap;
-use super::validity::{Reject, SoleRect, foothold_height, soles_too_close, swing_clearance};
+use super::validity::{Reject, SoleRect, foothold_height, soles_too_close, swing_clearance_swept};
 use crate::plan::{Action, Foothold, MotionPlan, PlannedAction};
 use crate::world::GridMap;
 use crate::world::terrain::Terrain;
@@ -193,7 +193,8 @@ fn check_step(
         return Err(StepError::Reach { x: lx, y: ly, yaw: dyaw });
     }
     let zt = crate::world::mm(from.z.max(z as f64 / 1000.0));
-    let high = swing_clearance(ctx.terrain, p, (from.x, from.y), (x, y), zt).map_err(StepError::Map)?;
+    let high =
+        swing_clearance_swept(ctx.terrain, p, (from.x, from.y, from.yaw), (x, y, yaw), zt).map_err(StepError::Map)?;
     Ok((Foothold { foot, x, y, z: z as f64 / 1000.0, yaw }, high as f64 / 1000.0))
 }
 
