@@ -176,3 +176,60 @@ fn rrt_plans_repeat_exactly() {
         assert_eq!(a.plan.navigation[0].cost.to_bits(), b.plan.navigation[0].cost.to_bits());
     }
 }
+
+/// The course of `examples/combined.walk` (a platform behind the start, stairs ahead), from
+/// where `step off platform` leaves the robot: A* stagnates while it turns away from the goal
+/// and hands over to the RRT.
+fn course() -> MapDecl {
+    let f = |kind| Feature { kind, span: Default::default() };
+    map_decl(
+        "course",
+        [5.0, 5.0],
+        0.01,
+        vec![
+            f(FeatureKind::Strip { center: [1.2, 1.0], size: [0.6, 0.05], yaw: 0.0, height: 0.03 }),
+            f(FeatureKind::Box { center: [2.5, 1.0], size: [0.4, 0.4], yaw: 0.0, height: 0.5 }),
+            f(FeatureKind::Platform { center: [1.0, 3.8], size: [0.6, 0.6], yaw: 0.0, height: 0.04 }),
+            f(FeatureKind::Stairs {
+                at: [3.4, 3.0],
+                facing: std::f64::consts::FRAC_PI_2,
+                steps: 3,
+                rise: 0.04,
+                tread: 0.18,
+                width: 0.8,
+            }),
+        ],
+    )
+}
+
+#[test]
+fn auto_keeps_the_cheaper_plan_after_a_hand_over() {
+    use language::ir::Pose2;
+    let decl = course();
+    let map = GridMap::from_decl(&decl, &|p| std::fs::read(p)).unwrap();
+    let start = Pose2 { x: 1.03, y: 4.2, yaw: std::f64::consts::FRAC_PI_2 };
+    let goal = Pose2 { x: 3.4, y: 2.6, yaw: std::f64::consts::FRAC_PI_2 };
+    let params = FootstepParams::default();
+    let model = TransitionModel::stdlib("thbip2").unwrap();
+    let run = |planner| {
+        let m = mission(Some(decl.clone()), start, vec![nav(goal, planner, 0.5)]);
+        let out = plan_mission_detailed(&m, &map, &params, &PlanOptions::default());
+        if !out.diagnostics.is_empty() {
+            return None;
+        }
+        common::check_plan(&map, &params, &model, &out.plan, &|_| true).unwrap_or_else(|e| panic!("{planner:?}: {e}"));
+        Some(out.plan.navigation[0].clone())
+    };
+    let auto = run(PlannerChoice::Auto).expect("auto plans");
+    let rrt = run(PlannerChoice::Rrt).expect("RRT plans");
+    let astar = run(PlannerChoice::AStar);
+    eprintln!("auto {auto:?}\nastar {astar:?}\nrrt {rrt:?}");
+    // A* resumed after the hand-over with what the RRT left: auto's plan is no worse than either
+    // planner's alone (A* alone may not finish in the budget at all).
+    assert!(auto.cost <= rrt.cost, "auto {} vs RRT {}", auto.cost, rrt.cost);
+    if let Some(astar) = &astar {
+        assert!(auto.cost <= astar.cost, "auto {} vs A* {}", auto.cost, astar.cost);
+    }
+    assert!(auto.epsilon.is_finite(), "the resumed A* bounds the plan: ε {}", auto.epsilon);
+    assert!(auto.expansions <= 50_000, "{} expansions over the budget", auto.expansions);
+}

@@ -10,7 +10,7 @@ use super::heuristic::DistanceToGoal;
 use super::model::TransitionModel;
 use super::params::{Budget, FootstepParams, PlanOptions};
 use super::rrt::rrt;
-use super::search::{Goal, Graph, Limits, Stop, ara_star, wrap};
+use super::search::{Goal, Graph, HandOver, Limits, Stop, ara_star_with_hand_over, wrap};
 use super::validity::foothold_height;
 use crate::plan::{Foothold, NavigationReport};
 use crate::world::terrain::Terrain;
@@ -154,7 +154,7 @@ pub fn navigate(
     // the budget, so the RRT keeps most of it).
     let stagnation =
         (planner == PlannerChoice::Auto).then_some(options.stagnation_expansions.min(max_expansions / 4).max(1));
-    let mut stop;
+    let stop;
     let mut partial: Vec<(Foothold, f64)>;
     let mut rrt_explored = Vec::new();
     if planner == PlannerChoice::Rrt {
@@ -170,8 +170,23 @@ pub fn navigate(
         }
     } else {
         let limits = Limits { max_expansions, wall, stagnation, first_plan: false };
-        let res = ara_star(&mut graph, &roots, limits, t0);
-        out.report.expansions = graph.expansions;
+        // auto: on stagnation (a local minimum or a narrow passage) the RRT plans from the start
+        // stance with the rest of the budget, then A* resumes with what the RRT left, its plan's
+        // cost as the incumbent to beat: the cheaper plan of the two wins, with A*'s ε bound.
+        let mut handed: Option<(super::rrt::RrtResult, (u64, f64))> = None;
+        let mut hand = |left_over: u64| {
+            let mut fresh = Graph::new(terrain, params, model, options, &heuristic, goal_region);
+            let fresh_roots: Vec<u32> =
+                [(right, left), (left, right)].iter().filter_map(|(s, o)| fresh.add_root(*s, *o).ok()).collect();
+            let r = run_rrt(&mut fresh, &fresh_roots, left_over, wall, options, terrain, stance, goal, t0);
+            let h = HandOver { spent: r.expansions, plan_cost: r.path.as_ref().map(|_| r.cost) };
+            let found_at = (max_expansions - left_over + r.expansions, t0.elapsed().as_secs_f64());
+            handed = Some((r, found_at));
+            h
+        };
+        let res = ara_star_with_hand_over(&mut graph, &roots, limits, t0, Some(&mut hand));
+        let rrt_spent = handed.as_ref().map_or(0, |(r, _)| r.expansions);
+        out.report.expansions = graph.expansions + rrt_spent;
         out.first_solution = res.first_solution;
         out.optimal_at = res.optimal_at;
         stop = res.stop;
@@ -180,24 +195,21 @@ pub fn navigate(
             out.steps = graph.path(g);
             out.report.cost = graph.nodes[g as usize].g as f64;
             out.report.epsilon = res.epsilon;
-        } else if res.stop == Stop::Stagnated {
-            // auto: A* makes no progress (a local minimum or a narrow passage): hand over to RRT.
-            let left_over = max_expansions.saturating_sub(graph.expansions);
-            let mut fresh = Graph::new(terrain, params, model, options, &heuristic, goal_region);
-            let fresh_roots: Vec<u32> =
-                [(right, left), (left, right)].iter().filter_map(|(s, o)| fresh.add_root(*s, *o).ok()).collect();
-            let r = run_rrt(&mut fresh, &fresh_roots, left_over, wall, options, terrain, stance, goal, t0);
-            out.report.planner = "RRT";
-            out.report.expansions = graph.expansions + r.expansions;
-            stop = r.stop;
+        }
+        if let Some((r, found_at)) = handed {
             rrt_explored = r.explored.clone();
-            if r.closest.len() > partial.len() {
+            if r.closest.len() > partial.len() && res.goal.is_none() {
                 partial = r.closest.clone();
             }
             if let Some(path) = r.path {
-                out.steps = path;
-                out.report.cost = r.cost as f64;
-                out.first_solution = Some((out.report.expansions, t0.elapsed().as_secs_f64()));
+                // The RRT's plan was first; it stands unless A* found a cheaper one.
+                out.first_solution = Some(found_at);
+                if res.goal.is_none() {
+                    out.steps = path;
+                    out.report.planner = "RRT";
+                    out.report.cost = r.cost as f64;
+                    out.report.epsilon = res.epsilon;
+                }
             }
         }
     }

@@ -903,9 +903,11 @@ pub enum Stop {
 
 #[derive(Clone, Debug)]
 pub struct SearchResult {
-    /// The goal node reached, if any.
+    /// The goal node reached, if any (of lower cost than a hand-over's plan).
     pub goal: Option<u32>,
-    /// Suboptimality bound of `goal` (∞ when none).
+    /// Cost of the best plan known (this search's or a hand-over's), [`UNREACHED`] if none.
+    pub goal_cost: u32,
+    /// Suboptimality bound of the best plan known (∞ when none).
     pub epsilon: f64,
     /// Expansions and planning time (s) when the first plan was found.
     pub first_solution: Option<(u64, f64)>,
@@ -917,8 +919,32 @@ pub struct SearchResult {
 }
 
 /// ARA*: weighted A* with ε = `initial_epsilon`, then lower ε and repair (reusing the search)
-/// until ε = 1 or the limits stop it. `roots` are the start states.
+/// until ε = 1 or the limits stop it. `roots` are the start states. On stagnation it stops with
+/// [`Stop::Stagnated`].
 pub fn ara_star(graph: &mut Graph, roots: &[u32], limits: Limits, t0: Instant) -> SearchResult {
+    ara_star_with_hand_over(graph, roots, limits, t0, None)
+}
+
+/// What a hand-over did: the expansions it spent (taken from the search's budget) and the cost
+/// of the plan it found, if any.
+#[derive(Clone, Copy, Debug)]
+pub struct HandOver {
+    pub spent: u64,
+    pub plan_cost: Option<u64>,
+}
+
+/// [`ara_star`], but on stagnation (once) it calls `hand_over` with the expansions left and then
+/// resumes: the expansions the hand-over spent leave the budget, and its plan's cost becomes the
+/// incumbent the search must beat. The search then only returns a goal of lower cost
+/// (`SearchResult::goal` stays `None` if it finds none) and its ε bound (`goal_cost`, `epsilon`)
+/// holds for the incumbent too, since every state's g + h is a lower bound on any plan.
+pub fn ara_star_with_hand_over(
+    graph: &mut Graph,
+    roots: &[u32],
+    mut limits: Limits,
+    t0: Instant,
+    mut hand_over: Option<&mut dyn FnMut(u64) -> HandOver>,
+) -> SearchResult {
     let opts = graph.options;
     let mut eps = opts.initial_epsilon.max(1.0);
     let mut best_goal: Option<u32> = None;
@@ -950,7 +976,7 @@ pub fn ara_star(graph: &mut Graph, roots: &[u32], limits: Limits, t0: Instant) -
         // improve_path with the current ε
         loop {
             let Some(&Reverse((fk, h, id))) = open.peek() else {
-                stop = if best_goal.is_some() { Stop::Optimal } else { Stop::Exhausted };
+                stop = if goal_g != UNREACHED { Stop::Optimal } else { Stop::Exhausted };
                 break 'outer;
             };
             if goal_g != UNREACHED && (goal_g <= fk || limits.first_plan) {
@@ -980,8 +1006,16 @@ pub fn ara_star(graph: &mut Graph, roots: &[u32], limits: Limits, t0: Instant) -
                 && best_goal.is_none()
                 && (graph.expansions - last_progress > window || graph.expansions > 2 * window)
             {
-                stop = Stop::Stagnated;
-                break 'outer;
+                let Some(hand) = hand_over.as_mut() else {
+                    stop = Stop::Stagnated;
+                    break 'outer;
+                };
+                limits.stagnation = None;
+                let r = hand(limits.max_expansions.saturating_sub(graph.expansions));
+                limits.max_expansions = limits.max_expansions.saturating_sub(r.spent);
+                if let Some(c) = r.plan_cost {
+                    goal_g = goal_g.min(c.min(UNREACHED as u64 - 1) as u32);
+                }
             }
             if best_goal.is_none() && closest == id && last_progress == graph.expansions && graph.near_goal_for_shot(id)
             {
@@ -1047,10 +1081,10 @@ pub fn ara_star(graph: &mut Graph, roots: &[u32], limits: Limits, t0: Instant) -
         }
     }
     // The bound: goal cost over the smallest g + h still open or inconsistent.
-    let epsilon = match (best_goal, stop) {
-        (None, _) => f64::INFINITY,
-        (Some(_), Stop::Optimal) if optimal_at.is_some() || open.is_empty() => 1.0,
-        (Some(_), _) => {
+    let epsilon = match (goal_g != UNREACHED, stop) {
+        (false, _) => f64::INFINITY,
+        (true, Stop::Optimal) if optimal_at.is_some() || open.is_empty() => 1.0,
+        (true, _) => {
             let lower = open
                 .iter()
                 .map(|Reverse((_, h, id))| (*id, *h))
@@ -1064,5 +1098,5 @@ pub fn ara_star(graph: &mut Graph, roots: &[u32], limits: Limits, t0: Instant) -
     if stop == Stop::Optimal && optimal_at.is_none() {
         optimal_at = Some((graph.expansions, t0.elapsed().as_secs_f64()));
     }
-    SearchResult { goal: best_goal, epsilon, first_solution, optimal_at, stop, closest }
+    SearchResult { goal: best_goal, goal_cost: goal_g, epsilon, first_solution, optimal_at, stop, closest }
 }

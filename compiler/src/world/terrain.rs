@@ -52,35 +52,42 @@ impl<'m> Terrain<'m> {
             };
         }
         let window = (radius / map.resolution + std::f64::consts::FRAC_1_SQRT_2).ceil() as usize;
-        let (nx, ny) = (map.nx, map.ny);
-        let mut lo: Vec<i16> = (0..nx * ny)
-            .map(|i| if map.kind[i] == CellKind::Standable { map.height_mm[i] } else { LO_BLOCKED })
-            .collect();
-        let mut hi: Vec<i16> = (0..nx * ny)
-            .map(|i| if map.kind[i] == CellKind::Standable { map.height_mm[i] } else { HI_BLOCKED })
-            .collect();
         let swing_window = (swing_radius / map.resolution + std::f64::consts::FRAC_1_SQRT_2).ceil() as usize;
-        let mut swing_hi = hi.clone();
-        sliding_extreme_2d(&mut swing_hi, nx, ny, swing_window, true);
-        sliding_extreme_2d(&mut lo, nx, ny, window, false);
-        sliding_extreme_2d(&mut hi, nx, ny, window, true);
-        // Windows clipped by the map border would miss the wall beyond it.
-        for iy in 0..ny {
-            for ix in 0..nx {
-                if ix < window || iy < window || ix + window >= nx || iy + window >= ny {
-                    lo[iy * nx + ix] = LO_BLOCKED;
-                    hi[iy * nx + ix] = HI_BLOCKED;
-                }
-                if ix < swing_window || iy < swing_window || ix + swing_window >= nx || iy + swing_window >= ny {
-                    swing_hi[iy * nx + ix] = HI_BLOCKED;
-                }
-            }
+        let (nx, ny) = (map.nx, map.ny);
+        let clearance_of = |d2: f32| ((d2 as f64).sqrt() * map.resolution * 1000.0).min(65_000.0) as u16;
+        let (mut lo, mut hi, mut swing_hi, clearance_mm);
+        if let Some(h) = uniform_height(map) {
+            // A level map of standable cells (the common case: an arena): every window is flat at
+            // `h`, the only hazards are the border cells, and the nearest border cell lies straight
+            // across to the nearest edge.
+            lo = vec![h; nx * ny];
+            hi = vec![h; nx * ny];
+            swing_hi = vec![h; nx * ny];
+            clearance_mm = (0..nx * ny)
+                .map(|i| {
+                    let (ix, iy) = (i % nx, i / nx);
+                    let d = ix.min(iy).min(nx - 1 - ix).min(ny - 1 - iy) as f32;
+                    clearance_of(d * d)
+                })
+                .collect();
+        } else {
+            let base_lo: Vec<i16> = (0..nx * ny)
+                .map(|i| if map.kind[i] == CellKind::Standable { map.height_mm[i] } else { LO_BLOCKED })
+                .collect();
+            let base_hi: Vec<i16> = (0..nx * ny)
+                .map(|i| if map.kind[i] == CellKind::Standable { map.height_mm[i] } else { HI_BLOCKED })
+                .collect();
+            let mut filter = WindowFilter::new(nx, ny);
+            swing_hi = filter.run(&base_hi, swing_window, true);
+            hi = filter.run(&base_hi, window, true);
+            lo = filter.run(&base_lo, window, false);
+            let hazard = hazard_mask(map, tol_mm);
+            clearance_mm = distance_transform(&hazard, nx, ny).into_iter().map(clearance_of).collect();
         }
-        let hazard = hazard_mask(map, tol_mm);
-        let clearance_mm = distance_transform(&hazard, nx, ny)
-            .into_iter()
-            .map(|d2| ((d2 as f64).sqrt() * map.resolution * 1000.0).min(65_000.0) as u16)
-            .collect();
+        // Windows clipped by the map border would miss the wall beyond it.
+        block_border(&mut lo, nx, ny, window, LO_BLOCKED);
+        block_border(&mut hi, nx, ny, window, HI_BLOCKED);
+        block_border(&mut swing_hi, nx, ny, swing_window, HI_BLOCKED);
         Terrain { map, window, tol_mm, win_lo: lo, win_hi: hi, swing_hi, swing_window, clearance_mm }
     }
 
@@ -162,60 +169,125 @@ pub fn hazard_mask(map: &GridMap, tol_mm: i16) -> Vec<bool> {
     out
 }
 
-/// Replace each value by the min (or max) over the square window of half-size `k`, clamped to
-/// the grid. Row pass then column pass, each O(n) with a monotone deque.
-fn sliding_extreme_2d(v: &mut [i16], nx: usize, ny: usize, k: usize, max: bool) {
-    let mut buf_in = Vec::with_capacity(nx.max(ny));
-    let mut buf_out = vec![0i16; nx.max(ny)];
-    let mut deque = std::collections::VecDeque::with_capacity(2 * k + 2);
+/// Set the cells within `k` of the border to `blocked`.
+fn block_border(v: &mut [i16], nx: usize, ny: usize, k: usize, blocked: i16) {
     for iy in 0..ny {
-        buf_in.clear();
-        buf_in.extend_from_slice(&v[iy * nx..(iy + 1) * nx]);
-        sliding_extreme_1d(&buf_in, &mut buf_out[..nx], k, max, &mut deque);
-        v[iy * nx..(iy + 1) * nx].copy_from_slice(&buf_out[..nx]);
-    }
-    for ix in 0..nx {
-        buf_in.clear();
-        buf_in.extend((0..ny).map(|iy| v[iy * nx + ix]));
-        sliding_extreme_1d(&buf_in, &mut buf_out[..ny], k, max, &mut deque);
-        for iy in 0..ny {
-            v[iy * nx + ix] = buf_out[iy];
+        let row = &mut v[iy * nx..(iy + 1) * nx];
+        if iy < k || iy + k >= ny {
+            row.fill(blocked);
+        } else {
+            let edge = k.min(nx);
+            row[..edge].fill(blocked);
+            row[nx.saturating_sub(k)..].fill(blocked);
         }
     }
 }
 
-fn sliding_extreme_1d(
+/// The common height (mm) if every cell is standable at one height.
+fn uniform_height(map: &GridMap) -> Option<i16> {
+    let h = *map.height_mm.first()?;
+    (map.kind.iter().all(|k| *k == CellKind::Standable) && map.height_mm.iter().all(|&z| z == h)).then_some(h)
+}
+
+/// Square-window min/max filter (window of half-size `k`, clamped to the grid) by the van
+/// Herk–Gil-Werman scheme, separably: a row pass, then a column pass over whole rows at a time
+/// (contiguous, cache-friendly). About three comparisons per cell and pass, whatever `k`.
+struct WindowFilter {
+    nx: usize,
+    ny: usize,
+    /// Block prefix and suffix extrema of the padded sequence (rows of `nx` for the column pass).
+    prefix: Vec<i16>,
+    suffix: Vec<i16>,
+}
+
+impl WindowFilter {
+    fn new(nx: usize, ny: usize) -> WindowFilter {
+        WindowFilter { nx, ny, prefix: Vec::new(), suffix: Vec::new() }
+    }
+
+    fn run(&mut self, input: &[i16], k: usize, max: bool) -> Vec<i16> {
+        let (nx, ny) = (self.nx, self.ny);
+        let mut rows = vec![0i16; nx * ny];
+        for iy in 0..ny {
+            let r = iy * nx..(iy + 1) * nx;
+            vhgw(&input[r.clone()], &mut rows[r], nx, 1, k, max, &mut self.prefix, &mut self.suffix);
+        }
+        let mut out = vec![0i16; nx * ny];
+        vhgw(&rows, &mut out, ny, nx, k, max, &mut self.prefix, &mut self.suffix);
+        out
+    }
+}
+
+/// One van Herk–Gil-Werman pass over `n` items of `stride` values each (item `j` is
+/// `input[j * stride..(j + 1) * stride]`, compared value by value): `out[i]` = the extreme over
+/// items `i - k ..= i + k` clamped to `0..n`. The sequence is padded with `k` identity items on
+/// each side and cut into blocks of `w = 2k + 1`; the window starting at padded index `i` is
+/// then the suffix of its block from `i` joined with the prefix of the next block up to `i + w - 1`.
+#[allow(clippy::too_many_arguments)]
+fn vhgw(
     input: &[i16],
     out: &mut [i16],
+    n: usize,
+    stride: usize,
     k: usize,
     max: bool,
-    deque: &mut std::collections::VecDeque<usize>,
+    prefix: &mut Vec<i16>,
+    suffix: &mut Vec<i16>,
 ) {
-    deque.clear();
-    let n = input.len();
-    let better = |a: i16, b: i16| if max { a >= b } else { a <= b };
-    let mut next = 0; // next index to push
-    for (i, o) in out.iter_mut().enumerate().take(n) {
-        let hi = (i + k).min(n - 1);
-        while next <= hi {
-            while let Some(&back) = deque.back() {
-                if better(input[next], input[back]) {
-                    deque.pop_back();
-                } else {
-                    break;
+    if n == 0 || stride == 0 {
+        return;
+    }
+    let w = 2 * k + 1;
+    let identity = if max { i16::MIN } else { i16::MAX };
+    let pick = |a: i16, b: i16| if max { a.max(b) } else { a.min(b) };
+    // Padded length, rounded up to whole blocks.
+    let len = (n + 2 * k).div_ceil(w) * w;
+    let item =
+        |j: usize| -> Option<&[i16]> { (j >= k && j - k < n).then(|| &input[(j - k) * stride..(j - k + 1) * stride]) };
+    prefix.clear();
+    prefix.resize(len * stride, identity);
+    suffix.clear();
+    suffix.resize(len * stride, identity);
+    for j in 0..len {
+        let dst = j * stride..(j + 1) * stride;
+        let carry = j % w != 0;
+        if let Some(src) = item(j) {
+            if carry {
+                let (done, rest) = prefix.split_at_mut(j * stride);
+                let prev = &done[(j - 1) * stride..];
+                for ((d, &p), &x) in rest[..stride].iter_mut().zip(prev).zip(src) {
+                    *d = pick(p, x);
                 }
-            }
-            deque.push_back(next);
-            next += 1;
-        }
-        while let Some(&front) = deque.front() {
-            if front + k < i {
-                deque.pop_front();
             } else {
-                break;
+                prefix[dst].copy_from_slice(src);
             }
+        } else if carry {
+            prefix.copy_within((j - 1) * stride..j * stride, j * stride);
         }
-        *o = input[*deque.front().expect("window holds index i")];
+    }
+    for j in (0..len).rev() {
+        let dst = j * stride..(j + 1) * stride;
+        let carry = (j + 1) % w != 0;
+        if let Some(src) = item(j) {
+            if carry {
+                let (head, tail) = suffix.split_at_mut((j + 1) * stride);
+                for ((d, &p), &x) in head[j * stride..].iter_mut().zip(&tail[..stride]).zip(src) {
+                    *d = pick(p, x);
+                }
+            } else {
+                suffix[dst].copy_from_slice(src);
+            }
+        } else if carry {
+            suffix.copy_within((j + 1) * stride..(j + 2) * stride, j * stride);
+        }
+    }
+    // Output i covers padded indices i ..= i + 2k.
+    for i in 0..n {
+        let s = &suffix[i * stride..(i + 1) * stride];
+        let p = &prefix[(i + w - 1) * stride..(i + w) * stride];
+        for ((o, &a), &b) in out[i * stride..(i + 1) * stride].iter_mut().zip(s).zip(p) {
+            *o = pick(a, b);
+        }
     }
 }
 
@@ -311,25 +383,118 @@ mod tests {
         }
     }
 
-    #[test]
-    fn sliding_window_matches_brute_force() {
-        let (nx, ny, k) = (11, 7, 2);
-        let base: Vec<i16> = (0..nx * ny).map(|i| ((i * 37) % 19) as i16).collect();
-        let mut hi = base.clone();
-        sliding_extreme_2d(&mut hi, nx, ny, k, true);
-        let mut lo = base.clone();
-        sliding_extreme_2d(&mut lo, nx, ny, k, false);
+    /// A small random map (pseudo-random heights, obstacles, unknown cells).
+    fn random_map(nx: usize, ny: usize, seed: u64) -> GridMap {
+        let mut x = seed;
+        let mut next = move || {
+            x = x.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (x >> 33) as u32
+        };
+        let mut height_mm = Vec::new();
+        let mut kind = Vec::new();
+        for _ in 0..nx * ny {
+            let r = next() % 100;
+            kind.push(match r {
+                0..=5 => CellKind::Obstacle,
+                6..=7 => CellKind::Unknown,
+                _ => CellKind::Standable,
+            });
+            // Mostly level patches with a few steps, so flat windows occur.
+            height_mm.push(if next() % 7 == 0 { (next() % 60) as i16 } else { 20 });
+        }
+        GridMap { name: "random".into(), origin: [0.0, 0.0], resolution: 0.01, nx, ny, bounded: true, height_mm, kind }
+    }
+
+    /// The precomputation by definition: every window read cell by cell, every distance by a
+    /// scan over all hazard cells.
+    fn brute_force(map: &GridMap, k: usize, ks: usize, tol_mm: i16) -> (Vec<i16>, Vec<i16>, Vec<i16>, Vec<u16>) {
+        let (nx, ny) = (map.nx, map.ny);
+        let standable = |i: usize| map.kind[i] == CellKind::Standable;
+        let window = |ix: usize, iy: usize, k: usize, max: bool| {
+            if ix < k || iy < k || ix + k >= nx || iy + k >= ny {
+                return if max { HI_BLOCKED } else { LO_BLOCKED };
+            }
+            let mut v = if max { i16::MIN } else { i16::MAX };
+            for jy in iy - k..=iy + k {
+                for jx in ix - k..=ix + k {
+                    let i = jy * nx + jx;
+                    let z = if standable(i) {
+                        map.height_mm[i]
+                    } else if max {
+                        HI_BLOCKED
+                    } else {
+                        LO_BLOCKED
+                    };
+                    v = if max { v.max(z) } else { v.min(z) };
+                }
+            }
+            v
+        };
+        let hazard = hazard_mask(map, tol_mm);
+        let (mut lo, mut hi, mut sw, mut cl) = (vec![], vec![], vec![], vec![]);
         for iy in 0..ny {
             for ix in 0..nx {
-                let (mut mx, mut mn) = (i16::MIN, i16::MAX);
-                for jy in iy.saturating_sub(k)..=(iy + k).min(ny - 1) {
-                    for jx in ix.saturating_sub(k)..=(ix + k).min(nx - 1) {
-                        mx = mx.max(base[jy * nx + jx]);
-                        mn = mn.min(base[jy * nx + jx]);
+                lo.push(window(ix, iy, k, false));
+                hi.push(window(ix, iy, k, true));
+                sw.push(window(ix, iy, ks, true));
+                let mut best = f32::INFINITY;
+                for (j, h) in hazard.iter().enumerate() {
+                    if *h {
+                        let (dx, dy) = (ix as f32 - (j % nx) as f32, iy as f32 - (j / nx) as f32);
+                        best = best.min(dx * dx + dy * dy);
                     }
                 }
-                assert_eq!(hi[iy * nx + ix], mx);
-                assert_eq!(lo[iy * nx + ix], mn);
+                cl.push(((best as f64).sqrt() * map.resolution * 1000.0).min(65_000.0) as u16);
+            }
+        }
+        (lo, hi, sw, cl)
+    }
+
+    #[test]
+    fn precomputation_matches_brute_force_on_random_maps() {
+        for (seed, nx, ny, radius, swing) in
+            [(1u64, 23, 17, 0.03, 0.01), (2, 9, 31, 0.05, 0.02), (3, 40, 40, 0.04, 0.0), (4, 6, 6, 0.02, 0.01)]
+        {
+            let map = random_map(nx, ny, seed);
+            let t = Terrain::new(&map, radius, swing, 0.005);
+            let (lo, hi, sw, cl) = brute_force(&map, t.window, t.swing_window, t.tol_mm);
+            assert_eq!(t.win_lo, lo, "seed {seed}: window minimum");
+            assert_eq!(t.win_hi, hi, "seed {seed}: window maximum");
+            assert_eq!(t.swing_hi, sw, "seed {seed}: swing window maximum");
+            assert_eq!(t.clearance_mm, cl, "seed {seed}: clearance");
+        }
+    }
+
+    #[test]
+    fn level_map_shortcut_matches_brute_force() {
+        let mut map = random_map(37, 29, 5);
+        map.kind.iter_mut().for_each(|k| *k = CellKind::Standable);
+        map.height_mm.iter_mut().for_each(|z| *z = 40);
+        let t = Terrain::new(&map, 0.05, 0.02, 0.005);
+        let (lo, hi, sw, cl) = brute_force(&map, t.window, t.swing_window, t.tol_mm);
+        assert_eq!((t.win_lo, t.win_hi, t.swing_hi, t.clearance_mm), (lo, hi, sw, cl));
+    }
+
+    #[test]
+    fn van_herk_matches_a_clamped_window_for_every_size() {
+        let (nx, ny) = (11, 7);
+        let base: Vec<i16> = (0..nx * ny).map(|i| ((i * 37) % 19) as i16 - 5).collect();
+        let mut filter = WindowFilter::new(nx, ny);
+        for k in 0..9 {
+            let hi = filter.run(&base, k, true);
+            let lo = filter.run(&base, k, false);
+            for iy in 0..ny {
+                for ix in 0..nx {
+                    let (mut mx, mut mn) = (i16::MIN, i16::MAX);
+                    for jy in iy.saturating_sub(k)..=(iy + k).min(ny - 1) {
+                        for jx in ix.saturating_sub(k)..=(ix + k).min(nx - 1) {
+                            mx = mx.max(base[jy * nx + jx]);
+                            mn = mn.min(base[jy * nx + jx]);
+                        }
+                    }
+                    assert_eq!(hi[iy * nx + ix], mx, "k {k} ({ix},{iy})");
+                    assert_eq!(lo[iy * nx + ix], mn, "k {k} ({ix},{iy})");
+                }
             }
         }
     }
