@@ -4,7 +4,7 @@
 use crate::bundle::{
     Bundle, FootstepRecord, Header, PhaseRecord, Provenance, Samples, SourceRef, StatementSummary, sha256_hex,
 };
-use crate::gait::timeline::{self, SoleGeometry, Timeline};
+use crate::gait::timeline::{self, PhaseKind, SoleGeometry, Timeline, TimingErrorKind};
 use crate::gait::whole_body::{self, Motion, WholeBodyOptions};
 use crate::plan::{Foot, MotionPlan};
 use crate::robot::{JOINT_NAMES, Model};
@@ -109,9 +109,26 @@ pub fn generate_with_threads(
         errs.into_iter()
             .map(|e| {
                 let gait_span = mission.statements.get(e.statement).map_or(mission.gait.span, |s| s.gait.span);
-                Diagnostic::error(codes::GAIT_TIMING, e.message, statement_span(mission, e.statement), "in this motion")
+                match e.kind {
+                    TimingErrorKind::Timing => Diagnostic::error(
+                        codes::GAIT_TIMING,
+                        e.message,
+                        statement_span(mission, e.statement),
+                        "in this motion",
+                    )
                     .with_related(gait_span, "gait timing set here")
-                    .with_help("set single_support + double_support = cycle (Tab. 1: 1.4 s + 0.6 s = 2 s)")
+                    .with_help("set single_support + double_support = cycle (Tab. 1: 1.4 s + 0.6 s = 2 s)"),
+                    TimingErrorKind::KickDirection => Diagnostic::error(
+                        codes::KICK_DIRECTION,
+                        e.message,
+                        statement_span(mission, e.statement),
+                        "this kick crosses the support foot",
+                    )
+                    .with_help(
+                        "turn first so the kick points ahead of the robot or out to the kicking foot's side, \
+                         or kick with the other foot",
+                    ),
+                }
             })
             .collect::<Vec<_>>()
     })?;
@@ -120,7 +137,22 @@ pub fn generate_with_threads(
         gaits.get(st).or(gaits.first()).is_none_or(|g| g.arm_swing)
     };
     let motion = whole_body::generate(model, &tl, &WholeBodyOptions { arm_swing: &arm, threads }).map_err(|f| {
-        let st = tl.phases[tl.phase_at(f.sample as f64 * dt)].statement;
+        let phase = &tl.phases[tl.phase_at(f.sample as f64 * dt)];
+        let st = phase.statement;
+        let kick = matches!(
+            phase.kind,
+            PhaseKind::KickLift
+                | PhaseKind::KickWindUp
+                | PhaseKind::KickStrike
+                | PhaseKind::KickRetract
+                | PhaseKind::KickLower
+        );
+        let help = if kick {
+            "turn first so the kick points ahead of the robot or out to the kicking foot's side, or kick with \
+             the other foot"
+        } else {
+            "use shorter steps (step_length), a smaller rise, or a longer double support"
+        };
         let mut d = Diagnostic::error(
             codes::IK_UNREACHABLE,
             format!(
@@ -134,7 +166,7 @@ pub fn generate_with_threads(
             statement_span(mission, st),
             "this motion asks too much of the leg",
         )
-        .with_help("use shorter steps (step_length), a smaller rise, or a longer double support");
+        .with_help(help);
         if let Some(s) = mission.statements.get(st) {
             for tr in &s.trace {
                 d = d.with_related(*tr, "expanded from here");

@@ -99,6 +99,15 @@ impl Curve {
         Curve::through(knots, (0.0, 0.0), (0.0, 0.0))
     }
 
+    /// Through knots, at rest at every knot: a minimum-jerk segment between each two (never
+    /// beyond its knots; peak speed 1.875 · distance / duration at each segment's middle).
+    pub fn rest_at_knots(knots: &[(f64, f64)]) -> Curve {
+        if knots.len() < 2 {
+            return Curve::rest_through(knots);
+        }
+        Curve { segments: knots.windows(2).map(|w| Quintic::rest_to_rest(w[0].0, w[0].1, w[1].0, w[1].1)).collect() }
+    }
+
     pub fn eval(&self, t: f64) -> Pva {
         // Few segments per curve: a linear scan is faster than a binary search here.
         let seg = self.segments.iter().find(|s| t <= s.t1).unwrap_or_else(|| self.segments.last().expect("non-empty"));

@@ -311,6 +311,7 @@ pub fn figures(model: &Model, tl: &Timeline, m: &Motion) -> Vec<(String, String)
             ankle: [f.foothold.x, f.foothold.y, f.foothold.z + tl.sole.ankle_height],
             yaw: f.foothold.yaw,
             pitch: 0.0,
+            roll: 0.0,
             contact: Contact::Flat,
             foothold: f.foothold,
         };

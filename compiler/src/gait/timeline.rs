@@ -110,13 +110,16 @@ pub enum Contact {
     Air,
 }
 
-/// One foot at one instant: ankle position (world, m), sole yaw and pitch (rad; pitch > 0 = toe
-/// down), the contact, and the foothold it rests on or last left.
+/// One foot at one instant: ankle position (world, m), sole yaw, pitch and roll (rad; pitch > 0 =
+/// toe down, roll > 0 = the sole's left edge up; the ankle frame is yaw · pitch · roll about the
+/// world z, then the foot's y, then its x), the contact, and the foothold it rests on or last left.
+/// Only a kicking foot rolls, in the air.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FootState {
     pub ankle: [f64; 3],
     pub yaw: f64,
     pub pitch: f64,
+    pub roll: f64,
     pub contact: Contact,
     pub foothold: Foothold,
 }
@@ -137,7 +140,49 @@ struct FootMove {
     /// Ankle x, y, z over `[t_lift, t_land]`.
     path: [Curve; 3],
     yaw: Quintic,
+    /// A kick's sole roll in the air (none for a step).
+    roll: Option<KickRoll>,
 }
+
+/// The sole of a kicking foot rolls with the leg's sideways lean: moving the ankle `d` sideways
+/// (along the foot's y) from its foothold leans the leg by about `atan(d / span)`, and the sole
+/// rolling by as much leaves the ankle-roll joint where it was at lift-off, instead of asking it
+/// to hold the sole level under a leg swung out to the side (THBIP-II's ankle roll: ±0.45 rad).
+/// At lift-off and touchdown the ankle is over its foothold, so the sole is level there.
+///
+/// The ankle also rises as it moves away from the hip, by [`KICK_ARC`] of what a circle about the
+/// hip would take: the leg swings more than it stretches (a straight strike out to the side asks
+/// the knee for its whole speed range just to lengthen the leg), and it stays short of the hip
+/// roll limit (a full circle would raise the foot, and lean the leg, further).
+#[derive(Clone, Copy, Debug)]
+struct KickRoll {
+    home: [f64; 2],
+    /// The foot's y axis (world xy).
+    side: [f64; 2],
+    /// Where the kicking leg's hip is over the ground (world xy): half-way to the support ankle,
+    /// the pelvis being over the support foot.
+    hip: [f64; 2],
+}
+
+impl KickRoll {
+    /// Sole roll and ankle rise (m) with the ankle at `(x, y)`.
+    fn at(&self, x: f64, y: f64) -> (f64, f64) {
+        let d = (x - self.home[0]) * self.side[0] + (y - self.home[1]) * self.side[1];
+        let r2 = (x - self.hip[0]).powi(2) + (y - self.hip[1]).powi(2);
+        let r02 = (self.home[0] - self.hip[0]).powi(2) + (self.home[1] - self.hip[1]).powi(2);
+        let l2 = KICK_LEG_SPAN * KICK_LEG_SPAN + r02;
+        let rise = KICK_ARC * (KICK_LEG_SPAN - (l2 - r2).max(0.0).sqrt());
+        (d.atan2(KICK_LEG_SPAN), rise)
+    }
+}
+
+/// Fraction of the circle about the hip the kicking ankle follows (see [`KickRoll`]).
+pub const KICK_ARC: f64 = 0.5;
+
+/// Hip centre → ankle height of a lifted kicking leg (m): THBIP-II's walking posture (thigh +
+/// shank 0.345 m at 0.3 rad, less the kick lift). It only scales how much of the leg's lean the
+/// sole takes; the IK and the verifier see the actual joint angles.
+pub const KICK_LEG_SPAN: f64 = 0.29;
 
 #[derive(Clone, Debug)]
 struct FootTrack {
@@ -162,6 +207,7 @@ impl FootTrack {
             ankle: [f.x, f.y, f.z + sole.ankle_height],
             yaw: f.yaw,
             pitch: 0.0,
+            roll: 0.0,
             contact: Contact::Flat,
             foothold: f,
         };
@@ -180,6 +226,7 @@ impl FootTrack {
                 ankle: roll_ankle(&m.from, sole, pitch),
                 yaw: m.from.yaw,
                 pitch,
+                roll: 0.0,
                 contact: if pitch > 0.0 { Contact::Toe } else { Contact::Flat },
                 foothold: m.from,
             };
@@ -190,14 +237,19 @@ impl FootTrack {
                 ankle: roll_ankle(&m.to, sole, pitch),
                 yaw: m.to.yaw,
                 pitch,
+                roll: 0.0,
                 contact: if pitch < 0.0 { Contact::Heel } else { Contact::Flat },
                 foothold: m.to,
             };
         }
+        let mut ankle = [m.path[0].eval(t).p, m.path[1].eval(t).p, m.path[2].eval(t).p];
+        let (roll, rise) = m.roll.map_or((0.0, 0.0), |r| r.at(ankle[0], ankle[1]));
+        ankle[2] += rise;
         FootState {
-            ankle: [m.path[0].eval(t).p, m.path[1].eval(t).p, m.path[2].eval(t).p],
+            ankle,
             yaw: m.yaw.eval(t).p,
             pitch: m.pitch[1].eval(t).p,
+            roll,
             contact: Contact::Air,
             foothold: m.from,
         }
@@ -248,11 +300,20 @@ pub struct SwingRecord {
     pub kick: bool,
 }
 
-/// Timing problems found while laying out the phases (reported as E0513 on the gait span).
+/// Problems found while laying out the phases.
 #[derive(Clone, Debug, PartialEq)]
 pub struct TimingError {
     pub statement: usize,
+    pub kind: TimingErrorKind,
     pub message: String,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TimingErrorKind {
+    /// Cycle ≠ single + double support (E0513, on the gait span).
+    Timing,
+    /// The kicking foot would have to pass through the support foot (E0514).
+    KickDirection,
 }
 
 /// Fixed timing of the start, stop and kick phases (s).
@@ -269,6 +330,31 @@ pub const KICK_LOWER: f64 = 0.5;
 pub const KICK_LIFT_HEIGHT: f64 = 0.04;
 pub const KICK_WIND_BACK: f64 = 0.05;
 pub const KICK_REACH: f64 = 0.08;
+/// Wind-back + reach: the distance of the strike (m).
+pub const KICK_STRIKE_DISTANCE: f64 = KICK_WIND_BACK + KICK_REACH;
+/// Least gap (m) between the kicking sole and the support sole, seen from above, along the kick.
+pub const KICK_FOOT_GAP: f64 = 0.015;
+
+/// Gap (m) seen from above between a sole on `a` and the sole on `b`: the larger of the two
+/// separations along `b`'s axes of `a`'s corners' bounding box from `b`'s rectangle (≤ 0:
+/// they overlap; a lower bound of the true distance, exact for parallel feet side by side).
+fn sole_gap(a: &Foothold, b: &Foothold, sole: &SoleGeometry) -> f64 {
+    let (sb, cb) = b.yaw.sin_cos();
+    let (sa, ca) = a.yaw.sin_cos();
+    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+    for c in sole.corners(a.foot) {
+        let w = [a.x + ca * c[0] - sa * c[1] - b.x, a.y + sa * c[0] + ca * c[1] - b.y];
+        let l = [cb * w[0] + sb * w[1], -sb * w[0] + cb * w[1]];
+        for i in 0..2 {
+            lo[i] = lo[i].min(l[i]);
+            hi[i] = hi[i].max(l[i]);
+        }
+    }
+    let (left, right) = sole.lateral(b.foot);
+    let gx = (lo[0] - sole.toe).max(-sole.heel - hi[0]);
+    let gy = (lo[1] - left).max(-right - hi[1]);
+    gx.max(gy)
+}
 
 /// Peak foot speed of a kick strike (m/s) for a strength in 0..=1.
 pub fn kick_speed(strength: f64) -> f64 {
@@ -278,7 +364,7 @@ pub fn kick_speed(strength: f64) -> f64 {
 /// Strike duration that reaches `kick_speed` over the strike distance with a minimum-jerk profile
 /// (peak speed of a rest-to-rest quintic = 1.875 · distance / duration).
 pub fn kick_strike_duration(strength: f64) -> f64 {
-    1.875 * (KICK_WIND_BACK + KICK_REACH) / kick_speed(strength)
+    1.875 * KICK_STRIKE_DISTANCE / kick_speed(strength)
 }
 
 /// Sole pitch of toe-off and heel strike for a forward step of `advance` metres (0.16 m and longer:
@@ -406,7 +492,11 @@ pub fn build(plan: &MotionPlan, gaits: &[&Gait], sole: &SoleGeometry, dt: f64) -
 
     for (ai, pa) in plan.actions.iter().enumerate() {
         let Some(g) = gait_of(pa.statement) else {
-            errors.push(TimingError { statement: pa.statement, message: "no gait for the statement".into() });
+            errors.push(TimingError {
+                statement: pa.statement,
+                kind: TimingErrorKind::Timing,
+                message: "no gait for the statement".into(),
+            });
             continue;
         };
         let ds = round_to(g.double_support, dt);
@@ -432,6 +522,7 @@ pub fn build(plan: &MotionPlan, gaits: &[&Gait], sole: &SoleGeometry, dt: f64) -
                 if !(ss > 0.0 && ds > 0.0) || (g.single_support + g.double_support - g.cycle).abs() > 1e-6 {
                     errors.push(TimingError {
                         statement: pa.statement,
+                        kind: TimingErrorKind::Timing,
                         message: format!(
                             "walking cycle {:.3} s must equal single support {:.3} s + double support {:.3} s, \
                              each positive",
@@ -594,6 +685,7 @@ pub fn build(plan: &MotionPlan, gaits: &[&Gait], sole: &SoleGeometry, dt: f64) -
                     ],
                     path,
                     yaw: Quintic::rest_to_rest(t_lift, from.yaw, t_land, to_yaw),
+                    roll: None,
                 };
                 feet[si].moves.push(mv);
                 roll_free[si] = tb;
@@ -652,14 +744,58 @@ pub fn build(plan: &MotionPlan, gaits: &[&Gait], sole: &SoleGeometry, dt: f64) -
                 zmp_knots.push((bounds[7], mid(&current)));
                 ground_knots.push((bounds[1], support.z));
                 ground_knots.push((bounds[6], support.z));
-                // Kick path in the kick direction from the home foothold, C² through its knots.
+                // Kick path along the kick direction through the home foothold, C² through its knots:
+                // wound back, then struck forward over KICK_STRIKE_DISTANCE (the strength sets the
+                // speed). The wind-back stops short of the support foot (a kick sideways winds back
+                // towards it), and the strike is longer ahead by what the wind-back lost.
                 let (sd, cd) = direction.sin_cos();
                 let h = sole.ankle_height;
-                let along = [0.0, 0.0, -KICK_WIND_BACK, KICK_REACH, 0.0, 0.0];
-                let up = [0.0, KICK_LIFT_HEIGHT, KICK_LIFT_HEIGHT + 0.01, KICK_LIFT_HEIGHT, KICK_LIFT_HEIGHT, 0.0];
+                let at = |s: f64| Foothold { x: home.x + cd * s, y: home.y + sd * s, ..home };
                 let times = [bounds[1], bounds[2], bounds[3], bounds[4], bounds[5], bounds[6]];
-                let kx: Vec<(f64, f64)> = (0..6).map(|i| (times[i], home.x + cd * along[i])).collect();
-                let ky: Vec<(f64, f64)> = (0..6).map(|i| (times[i], home.y + sd * along[i])).collect();
+                let along_curve = |wind_back: f64| {
+                    let along = [0.0, 0.0, -wind_back, KICK_STRIKE_DISTANCE - wind_back, 0.0, 0.0];
+                    Curve::rest_at_knots(&(0..6).map(|i| (times[i], along[i])).collect::<Vec<_>>())
+                };
+                // Closest approach to the support sole along the path as sampled (the footholds
+                // may be rotated against each other, so the ends of the path are not enough).
+                let closest = |c: &Curve| {
+                    let steps = ((times[5] - times[0]) / 0.01).ceil().max(1.0) as usize;
+                    (0..=steps)
+                        .map(|i| {
+                            let p = at(c.eval(times[0] + (times[5] - times[0]) * i as f64 / steps as f64).p);
+                            (sole_gap(&p, &support, sole), p)
+                        })
+                        .fold((f64::INFINITY, home), |a, b| if b.0 < a.0 { b } else { a })
+                };
+                let mut wind_back = KICK_WIND_BACK;
+                let mut along = along_curve(wind_back);
+                while wind_back > 0.0 && closest(&along).0 < KICK_FOOT_GAP {
+                    wind_back = (wind_back - 0.005).max(0.0);
+                    along = along_curve(wind_back);
+                }
+                let (gap, p) = closest(&along);
+                if gap < KICK_FOOT_GAP {
+                    errors.push(TimingError {
+                        statement: pa.statement,
+                        kind: TimingErrorKind::KickDirection,
+                        message: format!(
+                            "a {:?} kick toward {:.0} deg (world) with the robot facing {:.0} deg would strike \
+                             the support foot: the kicking sole comes within {:.1} mm of it at ({:.3}, {:.3}) m \
+                             (at least {:.0} mm needed)",
+                            foot,
+                            direction.to_degrees(),
+                            home.yaw.to_degrees(),
+                            gap.max(0.0) * 1000.0,
+                            p.x,
+                            p.y,
+                            KICK_FOOT_GAP * 1000.0
+                        ),
+                    });
+                }
+                let samples: Vec<f64> = (0..6).map(|i| along.eval(times[i]).p).collect();
+                let kx: Vec<(f64, f64)> = (0..6).map(|i| (times[i], home.x + cd * samples[i])).collect();
+                let ky: Vec<(f64, f64)> = (0..6).map(|i| (times[i], home.y + sd * samples[i])).collect();
+                let up = [0.0, KICK_LIFT_HEIGHT, KICK_LIFT_HEIGHT + 0.01, KICK_LIFT_HEIGHT, KICK_LIFT_HEIGHT, 0.0];
                 let kz: Vec<(f64, f64)> = (0..6).map(|i| (times[i], home.z + h + up[i])).collect();
                 feet[ki].moves.push(FootMove {
                     ta: bounds[1],
@@ -673,8 +809,15 @@ pub fn build(plan: &MotionPlan, gaits: &[&Gait], sole: &SoleGeometry, dt: f64) -
                         Curve::rest_through(&[(bounds[1], 0.0), (bounds[6], 0.0)]),
                         Curve::rest_through(&[(bounds[6], 0.0), (bounds[6] + dt, 0.0)]),
                     ],
-                    path: [Curve::rest_through(&kx), Curve::rest_through(&ky), Curve::rest_through(&kz)],
+                    // At rest at each knot along the kick: the strike is one minimum-jerk move whose
+                    // peak speed is the strength's (`kick_strike_duration`).
+                    path: [Curve::rest_at_knots(&kx), Curve::rest_at_knots(&ky), Curve::rest_through(&kz)],
                     yaw: Quintic::rest_to_rest(bounds[1], home.yaw, bounds[6], home.yaw),
+                    roll: Some(KickRoll {
+                        home: [home.x, home.y],
+                        side: [-home.yaw.sin(), home.yaw.cos()],
+                        hip: [(home.x + support.x) / 2.0, (home.y + support.y) / 2.0],
+                    }),
                 });
                 swings.push(SwingRecord {
                     statement: pa.statement,

@@ -621,9 +621,9 @@ fn foot_slot(f: Foot) -> usize {
     }
 }
 
-/// Ankle-frame pose of a foot state: at the ankle, yaw then pitch (toe down positive).
+/// Ankle-frame pose of a foot state: at the ankle, yaw, then pitch (toe down positive), then roll.
 pub fn ankle_pose(f: &FootState) -> Isometry3<f64> {
-    let rot = UnitQuaternion::from_euler_angles(0.0, f.pitch, f.yaw);
+    let rot = UnitQuaternion::from_euler_angles(f.roll, f.pitch, f.yaw);
     Isometry3::from_parts(Translation3::new(f.ankle[0], f.ankle[1], f.ankle[2]), rot)
 }
 

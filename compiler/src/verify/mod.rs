@@ -31,6 +31,7 @@ pub mod codes {
     pub const ZMP_TRACKING: &str = "E0511";
     pub const CONTINUITY: &str = "E0512";
     pub const GAIT_TIMING: &str = "E0513";
+    pub const KICK_DIRECTION: &str = "E0514";
 }
 
 /// Largest joint acceleration the harmonic-drive actuators can produce (rad/s²); URDF has no field.
@@ -137,10 +138,12 @@ impl Violations {
 pub fn sole_corners(f: &FootState, foot: Foot, sole: &SoleGeometry) -> [[f64; 3]; 4] {
     let (sy, cy) = f.yaw.sin_cos();
     let (sp, cp) = f.pitch.sin_cos();
+    let (sr, cr) = f.roll.sin_cos();
     let mut out = [[0.0; 3]; 4];
     for (i, c) in sole.corners(foot).iter().enumerate() {
-        // Corner in the ankle frame: (cx, cy, −h); pitch about y, then yaw about z.
-        let (lx, ly, lz) = (c[0], c[1], -sole.ankle_height);
+        // Corner in the ankle frame: (cx, cy, −h); roll about x, pitch about y, then yaw about z.
+        let (lx, ly0, lz0) = (c[0], c[1], -sole.ankle_height);
+        let (ly, lz) = (ly0 * cr - lz0 * sr, ly0 * sr + lz0 * cr);
         let px = lx * cp + lz * sp;
         let pz = -lx * sp + lz * cp;
         out[i] = [f.ankle[0] + cy * px - sy * ly, f.ankle[1] + sy * px + cy * ly, f.ankle[2] + pz];
