@@ -377,6 +377,16 @@ fn roll_pitch(advance: f64, mode: SoleMode) -> f64 {
     }
 }
 
+/// How far (m) the ZMP travels either side of the sole centre during a single support on a foot
+/// that the trailing foot leaves flat: as far as keeps it at least as far from the heel and toe
+/// edges as from the sides (THBIP-II: 6.5 − 3.75 = 2.75 cm), so the margin is the one of a ZMP at
+/// the centre.
+fn level_zmp_travel(sole: &SoleGeometry) -> f64 {
+    let half_length = (sole.toe + sole.heel) / 2.0;
+    let half_width = (sole.inner + sole.outer) / 2.0;
+    (half_length - half_width).max(0.0)
+}
+
 /// Sole lift (m) above the surface it leaves of a foot stepping down (at most the gait's foot lift).
 const STEP_DOWN_LIFT: f64 = 0.015;
 
@@ -564,9 +574,21 @@ pub fn build(plan: &MotionPlan, gaits: &[&Gait], sole: &SoleGeometry, dt: f64) -
                 let t_lift = t + ds;
                 let t_land = t_lift + ss;
                 // ZMP: onto the stance foot during DS, then heel → toe along it during SS.
-                let shift = if pitch > 0.0 { 0.01 } else { 0.0 };
-                zmp_knots.push((t_lift, zmp_on(&stance, sole, -shift)));
-                zmp_knots.push((t_land, zmp_on(&stance, sole, shift)));
+                // With heel-toe soles the ZMP moves 1 cm either side of the sole centre. A trailing
+                // foot that lifts off flat cannot rise onto its toe as the body passes over it: its
+                // shank leans forward with the hip until the ankle's dorsiflexion limit (a long
+                // step, or the 18 cm treads of a stair with the rise on top). There the ZMP reaches
+                // the stance sole behind its centre at lift-off and travels to as far ahead at
+                // touchdown, which holds the CoM (and the hip) back over the trailing foot while
+                // it is still down; it stays as far from the heel and the toe as the sole's sides.
+                let (back, ahead) = if toe_pitch == 0.0 && (advance > 0.05 || !level_step) {
+                    (level_zmp_travel(sole), level_zmp_travel(sole))
+                } else {
+                    let shift = if pitch > 0.0 { 0.01 } else { 0.0 };
+                    (shift, shift)
+                };
+                zmp_knots.push((t_lift, zmp_on(&stance, sole, -back)));
+                zmp_knots.push((t_land, zmp_on(&stance, sole, ahead)));
                 // Ground height: half-way between the two feet's surfaces (stepping up or down, each
                 // leg takes half of the rise), held until the trailing foot lifts off: dropping to
                 // the stance surface earlier would fold the trailing leg left on a higher platform
