@@ -332,6 +332,8 @@ pub const KICK_WIND_BACK: f64 = 0.05;
 pub const KICK_REACH: f64 = 0.08;
 /// Wind-back + reach: the distance of the strike (m).
 pub const KICK_STRIKE_DISTANCE: f64 = KICK_WIND_BACK + KICK_REACH;
+/// Step (m) in which the strike distance is split between wind-back and reach.
+const KICK_SPLIT_STEP: f64 = 0.005;
 /// Least gap (m) between the kicking sole and the support sole, seen from above, along the kick.
 pub const KICK_FOOT_GAP: f64 = 0.015;
 
@@ -789,25 +791,37 @@ pub fn build(plan: &MotionPlan, gaits: &[&Gait], sole: &SoleGeometry, dt: f64) -
                         })
                         .fold((f64::INFINITY, home), |a, b| if b.0 < a.0 { b } else { a })
                 };
-                let mut wind_back = KICK_WIND_BACK;
-                let mut along = along_curve(wind_back);
-                while wind_back > 0.0 && closest(&along).0 < KICK_FOOT_GAP {
-                    wind_back = (wind_back - 0.005).max(0.0);
-                    along = along_curve(wind_back);
+                // The longest wind-back up to the standard one (5 mm steps) whose path clears the
+                // support foot: shorter where winding back would reach towards it. It is never
+                // lengthened to end the strike short of the foothold: the foot strikes through the
+                // point it was lined up on, or the kick is refused.
+                let mut along = along_curve(KICK_WIND_BACK);
+                let mut nearest = closest(&along);
+                let steps = (KICK_WIND_BACK / KICK_SPLIT_STEP).round() as usize;
+                for i in (0..=steps).rev() {
+                    let c = along_curve(i as f64 * KICK_SPLIT_STEP);
+                    let g = closest(&c);
+                    if g.0 >= KICK_FOOT_GAP {
+                        (along, nearest) = (c, g);
+                        break;
+                    }
                 }
-                let (gap, p) = closest(&along);
+                let (gap, p) = nearest;
                 if gap < KICK_FOOT_GAP {
                     errors.push(TimingError {
                         statement: pa.statement,
                         kind: TimingErrorKind::KickDirection,
                         message: format!(
                             "a {:?} kick toward {:.0} deg (world) with the robot facing {:.0} deg would strike \
-                             the support foot: the kicking sole comes within {:.1} mm of it at ({:.3}, {:.3}) m \
-                             (at least {:.0} mm needed)",
+                             the support foot: the kicking sole {} at ({:.3}, {:.3}) m (at least {:.0} mm needed)",
                             foot,
                             direction.to_degrees(),
                             home.yaw.to_degrees(),
-                            gap.max(0.0) * 1000.0,
+                            if gap > 0.0 {
+                                format!("comes within {:.1} mm of it", gap * 1000.0)
+                            } else {
+                                "runs into it".to_string()
+                            },
                             p.x,
                             p.y,
                             KICK_FOOT_GAP * 1000.0
