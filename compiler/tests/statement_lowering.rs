@@ -159,3 +159,27 @@ fn steps_among_posts_never_sweep_a_sole_through_one() {
     // Both outcomes occur, so the property was exercised on accepted and on refused steps.
     assert!(accepted > 10 && rejected > 10, "accepted {accepted}, rejected {rejected}");
 }
+
+/// Wherever the feet stand before the stairs (any offset from the cell grid, slightly turned),
+/// `climb` finds the first edge precisely enough that the walk up to it keeps the sole's
+/// clearance: the edge is located to a fraction of a cell, not to the nearest cell.
+#[test]
+fn the_first_edge_is_found_from_any_offset() {
+    for mm in [0, 3, 6, 9] {
+        for yaw_deg in [-1.0f64, 0.0, 1.0] {
+            let stairs = Feature {
+                kind: FeatureKind::Stairs { at: [2.0, 1.0], facing: 0.0, steps: 1, rise: RISE, tread: 0.3, width: 0.8 },
+                span: Default::default(),
+            };
+            let decl = map_decl("room", [4.0, 2.0], 0.01, vec![stairs]);
+            let map = GridMap::from_decl(&decl, &|p| std::fs::read(p)).unwrap();
+            let start = Pose2 { x: 1.5 + mm as f64 * 0.001, y: 1.0, yaw: yaw_deg.to_radians() };
+            let m = mission(Some(decl), start, vec![Motion::Stairs { up: true, steps: 1 }]);
+            let params = FootstepParams::default();
+            let out = plan_mission_detailed(&m, &map, &params, &PlanOptions::default());
+            assert!(out.diagnostics.is_empty(), "{mm} mm, {yaw_deg}°: {:?}", out.diagnostics);
+            let model = TransitionModel::stdlib("thbip2").unwrap();
+            common::check_plan(&map, &params, &model, &out.plan, &|_| false).unwrap();
+        }
+    }
+}

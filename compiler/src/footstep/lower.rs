@@ -429,7 +429,8 @@ impl Lowering<'_> {
         let tol = self.ctx.params.flatness;
         // The height profile ahead, cut into levels.
         let probe = 2.0;
-        let res = map.resolution.min(0.01);
+        // A fifth of a cell: each edge is found within 2 mm (at 1 cm cells), well inside the margin.
+        let res = map.resolution.min(0.01) / 5.0;
         let n = (probe / res) as usize;
         let mut levels: Vec<Level> = Vec::new();
         for i in 0..=n {
