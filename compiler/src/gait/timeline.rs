@@ -801,13 +801,13 @@ pub fn build(plan: &MotionPlan, gaits: &[&Gait], sole: &SoleGeometry, dt: f64) -
                 for i in (0..=steps).rev() {
                     let c = along_curve(i as f64 * KICK_SPLIT_STEP);
                     let g = closest(&c);
-                    if g.0 >= KICK_FOOT_GAP {
+                    if g.0 >= KICK_FOOT_GAP - 1e-9 {
                         (along, nearest) = (c, g);
                         break;
                     }
                 }
                 let (gap, p) = nearest;
-                if gap < KICK_FOOT_GAP {
+                if gap < KICK_FOOT_GAP - 1e-9 {
                     errors.push(TimingError {
                         statement: pa.statement,
                         kind: TimingErrorKind::KickDirection,
@@ -1006,5 +1006,106 @@ fn sample_knots(knots: &[(f64, [f64; 2])], dt: f64, n: usize, mut f: impl FnMut(
         let qx = Quintic::rest_to_rest(t0, a[0], t1, b[0]).eval(t).p;
         let qy = Quintic::rest_to_rest(t0, a[1], t1, b[1]).eval(t).p;
         f([qx, qy]);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plan::PlannedAction;
+
+    const SOLE: SoleGeometry = SoleGeometry { heel: 0.045, toe: 0.085, inner: 0.03, outer: 0.045, ankle_height: 0.035 };
+
+    fn foothold(foot: Foot, x: f64, y: f64, z: f64) -> Foothold {
+        Foothold { foot, x, y, z, yaw: 0.0 }
+    }
+
+    fn build_one(
+        start: [Foothold; 2],
+        actions: Vec<Action>,
+        sole_mode: SoleMode,
+    ) -> Result<Timeline, Vec<TimingError>> {
+        let gait = Gait { sole_mode, ..crate::footstep::scenarios::default_gait() };
+        let actions = actions.into_iter().map(|action| PlannedAction { action, statement: 0 }).collect();
+        build(&MotionPlan { start, actions, navigation: vec![] }, &[&gait], &SOLE, 0.005)
+    }
+
+    #[test]
+    fn sole_gap_is_the_distance_between_parallel_feet() {
+        let l = foothold(Foot::Left, 0.0, 0.05, 0.0);
+        // Side by side 10 cm apart: 10 cm − inner − inner = 4 cm.
+        assert!((sole_gap(&foothold(Foot::Right, 0.0, -0.05, 0.0), &l, &SOLE) - 0.04).abs() < 1e-12);
+        // 20 cm ahead: 20 cm − toe − heel = 7 cm.
+        assert!((sole_gap(&foothold(Foot::Right, 0.20, 0.05, 0.0), &l, &SOLE) - 0.07).abs() < 1e-12);
+        // On top of each other: overlapping (negative).
+        assert!(sole_gap(&foothold(Foot::Right, 0.0, 0.05, 0.0), &l, &SOLE) < 0.0);
+    }
+
+    #[test]
+    fn level_soles_meet_the_stance_foot_behind_its_centre_on_a_step_up() {
+        let start = [foothold(Foot::Left, 0.0, 0.05, 0.0), foothold(Foot::Right, 0.0, -0.05, 0.0)];
+        let up = foothold(Foot::Left, 0.17, 0.05, 0.04);
+        let steps = vec![
+            Action::Step { to: up, obstacle_height: 0.04 },
+            Action::Step { to: foothold(Foot::Right, 0.35, -0.05, 0.08), obstacle_height: 0.08 },
+        ];
+        let tl = build_one(start, steps.clone(), SoleMode::Level).expect("timeline");
+        // The right foot lifts off flat from 17 cm behind: the ZMP reaches the left sole
+        // level_zmp_travel behind its centre, and is as far ahead at touchdown.
+        let sw = tl.swings[1];
+        let travel = level_zmp_travel(&SOLE);
+        assert!((travel - 0.0275).abs() < 1e-12);
+        let centre = zmp_on(&up, &SOLE, 0.0);
+        let at = |t: f64| tl.zmp_knots.iter().find(|k| (k.0 - t).abs() < 1e-9).expect("knot").1;
+        assert!((at(sw.t_liftoff)[0] - (centre[0] - travel)).abs() < 1e-12);
+        assert!((at(sw.t_touchdown)[0] - (centre[0] + travel)).abs() < 1e-12);
+        // Heel-toe soles: the trailing foot rises onto its toe, and the ZMP meets the stance sole
+        // at its centre.
+        let natural = build_one(start, steps, SoleMode::HeelToe).expect("timeline");
+        let sw = natural.swings[1];
+        let at = |t: f64| natural.zmp_knots.iter().find(|k| (k.0 - t).abs() < 1e-9).expect("knot").1;
+        assert!((at(sw.t_liftoff)[0] - centre[0]).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_side_kick_rolls_the_sole_in_the_air_and_rests_at_its_knots() {
+        let start = [foothold(Foot::Left, 0.0, 0.05, 0.0), foothold(Foot::Right, 0.0, -0.05, 0.0)];
+        let kick = Action::Kick { foot: Foot::Right, strength: 0.8, direction: -std::f64::consts::FRAC_PI_2 };
+        let tl = build_one(start, vec![kick], SoleMode::HeelToe).expect("timeline");
+        let phase = |k: PhaseKind| tl.phases.iter().find(|p| p.kind == k).expect("phase").clone();
+        let (lift, strike, lower) =
+            (phase(PhaseKind::KickLift), phase(PhaseKind::KickStrike), phase(PhaseKind::KickLower));
+        // Towards the left foot the wind-back stops 15 mm short of it (4 cm gap at home: 2.5 cm
+        // instead of 5 cm).
+        let wound = tl.feet(strike.t0)[1];
+        let wind_back = wound.ankle[1] + 0.05;
+        assert!((wind_back - 0.025).abs() < 1e-9, "wound back to {:?}", wound.ankle);
+        // Out to the right the sole rolls with the leg (its left edge up: roll < 0 to the right).
+        let struck = tl.feet(strike.t1)[1];
+        let reach = KICK_STRIKE_DISTANCE - wind_back;
+        assert!((struck.ankle[1] - (-0.05 - reach)).abs() < 1e-9, "struck to {:?}", struck.ankle);
+        assert!((struck.roll - (-reach).atan2(KICK_LEG_SPAN)).abs() < 1e-12, "roll {}", struck.roll);
+        // Peak speed of the strike at its middle = kick_speed, along −y.
+        let mid = (strike.t0 + strike.t1) / 2.0;
+        let h = 1e-5;
+        let v = (tl.feet(mid + h)[1].ankle[1] - tl.feet(mid - h)[1].ankle[1]) / (2.0 * h);
+        let dur = strike.t1 - strike.t0;
+        assert!((v + 1.875 * KICK_STRIKE_DISTANCE / dur).abs() < 1e-6, "strike speed {v}");
+        // Level and at its foothold at lift-off and touchdown.
+        for t in [lift.t0, lower.t1] {
+            let f = tl.feet(t)[1];
+            assert!(f.roll.abs() < 1e-12 && (f.ankle[1] + 0.05).abs() < 1e-12, "{f:?}");
+        }
+    }
+
+    #[test]
+    fn a_kick_across_the_support_foot_is_a_kick_direction_error() {
+        let start = [foothold(Foot::Left, 0.0, 0.05, 0.0), foothold(Foot::Right, 0.0, -0.05, 0.0)];
+        let kick = Action::Kick { foot: Foot::Right, strength: 0.8, direction: std::f64::consts::FRAC_PI_2 };
+        let e = build_one(start, vec![kick], SoleMode::HeelToe).expect_err("crosses the left foot");
+        assert_eq!(e[0].kind, TimingErrorKind::KickDirection, "{e:?}");
+        // The left foot kicking out to its left is fine.
+        let kick = Action::Kick { foot: Foot::Left, strength: 0.8, direction: std::f64::consts::FRAC_PI_2 };
+        assert!(build_one(start, vec![kick], SoleMode::HeelToe).is_ok());
     }
 }
