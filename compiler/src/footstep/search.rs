@@ -296,9 +296,9 @@ pub struct Goal {
 /// How many candidate steps were refused, by constraint (for failure diagnostics).
 #[derive(Clone, Debug, Default)]
 pub struct RejectStats {
-    pub counts: [u64; 8],
+    pub counts: [u64; 9],
     /// The first rejection of each kind (deterministic), for naming a location.
-    pub first: [Option<Reject>; 8],
+    pub first: [Option<Reject>; 9],
 }
 
 fn reject_kind(r: &Reject) -> usize {
@@ -311,6 +311,7 @@ fn reject_kind(r: &Reject) -> usize {
         Reject::Rise { .. } => 5,
         Reject::SwingBlocked { .. } => 6,
         Reject::NoHeightChange => 7,
+        Reject::LongSwingOnRise { .. } => 8,
     }
 }
 
@@ -563,6 +564,18 @@ impl<'a> Graph<'a> {
         (steps * c.step as u64 + dist_mm + turn_bins * c.turn as u64).min(UNREACHED as u64 - 1) as u32
     }
 
+    /// The turning cost to the goal heading that `h` (of node `id`) holds, at most `h`: the part
+    /// of the key ε does not inflate.
+    fn turn_part(&self, id: u32, h: u32) -> u32 {
+        if h == UNREACHED {
+            return 0;
+        }
+        let (_, _, yaw) = self.world(self.nodes[id as usize].foot());
+        let yaw_err = (wrap(yaw - self.goal.pose.yaw).abs() - self.goal.yaw_tolerance).max(0.0);
+        let turn_bins = (yaw_err / self.model.bin_angle() - 1e-9).ceil().max(0.0) as u32;
+        (turn_bins * self.options.costs.turn).min(h)
+    }
+
     fn is_goal(&self, f: &Foothold, g: &Foothold, prev: u8) -> bool {
         if prev as usize != self.model.together {
             return false;
@@ -678,15 +691,21 @@ impl<'a> Graph<'a> {
             return false;
         }
         let hold = self.world_hold(nk, z);
-        let key = nk.state(i as u8);
+        let swing = dist(hold.x - other.x, hold.y - other.y);
         let g_z = crate::world::mm(other.z);
+        let lift = (z as i32 - g_z as i32).abs();
+        if !step_change && lift > tol && swing >= self.model.reachable.max_swing_onto_other_height - 1e-9 {
+            self.rejects.add(Reject::LongSwingOnRise { swing });
+            return false;
+        }
+        let key = nk.state(i as u8);
         let (a, b) = ((other.x, other.y, other.yaw), (hold.x, hold.y, hold.yaw));
         if let Err(r) = swing_clearance_swept(self.terrain, self.params, a, b, z.max(g_z)) {
             self.rejects.add(r);
             return false;
         }
         let c = &self.options.costs;
-        let swing_mm = (dist(hold.x - other.x, hold.y - other.y) * 1000.0).round() as u32;
+        let swing_mm = (swing * 1000.0).round() as u32;
         let clearance = self.terrain.clearance(hold.x, hold.y) - self.params.sole_radius();
         let near = if clearance < c.near_distance {
             ((1.0 - clearance.max(0.0) / c.near_distance) * c.near_obstacle as f64).round() as u32
@@ -826,7 +845,8 @@ fn goal_shot(
             if sn.closed() {
                 incons.push((s, h));
             } else {
-                push_open(open, Reverse((f_key(ng, h, eps), h, s)));
+                let t = graph.turn_part(s, h);
+                push_open(open, Reverse((f_key(ng, h, t, eps), h, s)));
             }
         }
         if graph.nodes[s as usize].goal() {
@@ -849,10 +869,13 @@ fn push_open(open: &mut BinaryHeap<Reverse<(u32, u32, u32)>>, entry: Reverse<(u3
     open.push(entry);
 }
 
-/// The priority `g + ⌊ε·h⌋` of ARA*.
+/// The priority of ARA*, `g + ⌊ε·(h − t)⌋ + t`: the turn part `t` of `h` (≤ h, see
+/// [`Graph::turn_part`]) is not inflated. Weighted A* keeps its ε bound with any priority between
+/// g + h and g + ε h; inflating the turn to the goal heading too made states facing that heading
+/// a basin when the route must first turn away from it, and cost more on the scenario bench.
 #[inline]
-fn f_key(g: u32, h: u32, eps: f64) -> u32 {
-    (g as u64 + (h as f64 * eps).floor() as u64).min(u32::MAX as u64) as u32
+fn f_key(g: u32, h: u32, t: u32, eps: f64) -> u32 {
+    (g as u64 + ((h - t) as f64 * eps).floor() as u64 + t as u64).min(u32::MAX as u64) as u32
 }
 
 /// The goal ankle positions (left, right) of the goal pose, feet `width` apart.
@@ -960,7 +983,7 @@ pub fn ara_star_with_hand_over(
     let mut succ = Vec::with_capacity(32);
     let mut rounds = 1u32;
     let mut completed_eps = f64::INFINITY;
-    let key = f_key;
+    let key = |graph: &Graph, g: u32, h: u32, id: u32, eps: f64| f_key(g, h, graph.turn_part(id, h), eps);
     for i in 0..graph.nodes.len() {
         graph.nodes[i].set_closed(false);
     }
@@ -968,7 +991,7 @@ pub fn ara_star_with_hand_over(
         graph.nodes[r as usize].g = 0;
         let h = graph.h_of(r);
         if h != UNREACHED {
-            push_open(&mut open, Reverse((key(0, h, eps), h, r)));
+            push_open(&mut open, Reverse((key(graph, 0, h, r, eps), h, r)));
         }
     }
     let stop;
@@ -984,7 +1007,7 @@ pub fn ara_star_with_hand_over(
             }
             open.pop();
             let n = &graph.nodes[id as usize];
-            if n.closed() || key(n.g, h, eps) != fk {
+            if n.closed() || key(graph, n.g, h, id, eps) != fk {
                 continue; // stale entry
             }
             if limits.out_of_budget(graph.expansions) {
@@ -1047,7 +1070,7 @@ pub fn ara_star_with_hand_over(
                     if sn.closed() {
                         incons.push((s, sh));
                     } else {
-                        push_open(&mut open, Reverse((key(ng, sh, eps), sh, s)));
+                        push_open(&mut open, Reverse((key(graph, ng, sh, s, eps), sh, s)));
                     }
                 }
             }
@@ -1077,7 +1100,7 @@ pub fn ara_star_with_hand_over(
         ids.dedup_by_key(|e| e.0);
         for (id, h) in ids {
             let n = &graph.nodes[id as usize];
-            push_open(&mut open, Reverse((key(n.g, h, eps), h, id)));
+            push_open(&mut open, Reverse((key(graph, n.g, h, id, eps), h, id)));
         }
     }
     // The bound: goal cost over the smallest g + h still open or inconsistent.
