@@ -166,7 +166,7 @@ pub fn navigate(
         if let Some(path) = r.path {
             out.steps = path;
             out.report.cost = r.cost as f64;
-            out.first_solution = Some((r.expansions, t0.elapsed().as_secs_f64()));
+            out.first_solution = r.first_plan;
         }
     } else {
         let limits = Limits { max_expansions, wall, stagnation, first_plan: false };
@@ -180,7 +180,9 @@ pub fn navigate(
                 [(right, left), (left, right)].iter().filter_map(|(s, o)| fresh.add_root(*s, *o).ok()).collect();
             let r = run_rrt(&mut fresh, &fresh_roots, left_over, wall, options, terrain, stance, goal, t0);
             let h = HandOver { spent: r.expansions, plan_cost: r.path.as_ref().map(|_| r.cost) };
-            let found_at = (max_expansions - left_over + r.expansions, t0.elapsed().as_secs_f64());
+            let before = max_expansions - left_over;
+            let found_at =
+                r.first_plan.map_or((before + r.expansions, t0.elapsed().as_secs_f64()), |(e, s)| (before + e, s));
             handed = Some((r, found_at));
             h
         };

@@ -66,6 +66,9 @@ pub struct RrtResult {
     /// Footholds placed (with swing heights), start excluded, if the goal was reached.
     pub path: Option<Vec<(Foothold, f64)>>,
     pub cost: u64,
+    /// Expansions spent and seconds since the navigate began when the tree first reached the
+    /// goal (before the refinement).
+    pub first_plan: Option<(u64, f64)>,
     /// Expansions spent (all local and connecting searches).
     pub expansions: u64,
     pub stop: Stop,
@@ -184,6 +187,7 @@ pub fn rrt(graph: &mut Graph, roots: &[u32], limits: Limits, seed: u64, bounds: 
             let mut path = path_to(v);
             path.extend(tail);
             let mut cost = tree[v].cost + tail_cost;
+            let first_plan = Some((spent, t0.elapsed().as_secs_f64()));
             let budget = REFINE_EXPANSIONS.min(limits.max_expansions.saturating_sub(spent));
             let (better, n) = refine(graph, &path, budget, t0);
             spent += n;
@@ -193,9 +197,17 @@ pub fn rrt(graph: &mut Graph, roots: &[u32], limits: Limits, seed: u64, bounds: 
                 path = p;
                 cost = c;
             }
-            RrtResult { path: Some(path.clone()), cost, expansions: spent, stop, closest: path, explored }
+            RrtResult { path: Some(path.clone()), cost, first_plan, expansions: spent, stop, closest: path, explored }
         }
-        None => RrtResult { path: None, cost: 0, expansions: spent, stop, closest: path_to(closest), explored },
+        None => RrtResult {
+            path: None,
+            cost: 0,
+            first_plan: None,
+            expansions: spent,
+            stop,
+            closest: path_to(closest),
+            explored,
+        },
     }
 }
 

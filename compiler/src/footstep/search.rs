@@ -564,18 +564,6 @@ impl<'a> Graph<'a> {
         (steps * c.step as u64 + dist_mm + turn_bins * c.turn as u64).min(UNREACHED as u64 - 1) as u32
     }
 
-    /// The turning cost to the goal heading that `h` (of node `id`) holds, at most `h`: the part
-    /// of the key ε does not inflate.
-    fn turn_part(&self, id: u32, h: u32) -> u32 {
-        if h == UNREACHED {
-            return 0;
-        }
-        let (_, _, yaw) = self.world(self.nodes[id as usize].foot());
-        let yaw_err = (wrap(yaw - self.goal.pose.yaw).abs() - self.goal.yaw_tolerance).max(0.0);
-        let turn_bins = (yaw_err / self.model.bin_angle() - 1e-9).ceil().max(0.0) as u32;
-        (turn_bins * self.options.costs.turn).min(h)
-    }
-
     fn is_goal(&self, f: &Foothold, g: &Foothold, prev: u8) -> bool {
         if prev as usize != self.model.together {
             return false;
@@ -845,8 +833,7 @@ fn goal_shot(
             if sn.closed() {
                 incons.push((s, h));
             } else {
-                let t = graph.turn_part(s, h);
-                push_open(open, Reverse((f_key(ng, h, t, eps), h, s)));
+                push_open(open, Reverse((f_key(ng, h, eps), h, s)));
             }
         }
         if graph.nodes[s as usize].goal() {
@@ -869,13 +856,10 @@ fn push_open(open: &mut BinaryHeap<Reverse<(u32, u32, u32)>>, entry: Reverse<(u3
     open.push(entry);
 }
 
-/// The priority of ARA*, `g + ⌊ε·(h − t)⌋ + t`: the turn part `t` of `h` (≤ h, see
-/// [`Graph::turn_part`]) is not inflated. Weighted A* keeps its ε bound with any priority between
-/// g + h and g + ε h; inflating the turn to the goal heading too made states facing that heading
-/// a basin when the route must first turn away from it, and cost more on the scenario bench.
+/// The priority `g + ⌊ε·h⌋` of ARA*.
 #[inline]
-fn f_key(g: u32, h: u32, t: u32, eps: f64) -> u32 {
-    (g as u64 + ((h - t) as f64 * eps).floor() as u64 + t as u64).min(u32::MAX as u64) as u32
+fn f_key(g: u32, h: u32, eps: f64) -> u32 {
+    (g as u64 + (h as f64 * eps).floor() as u64).min(u32::MAX as u64) as u32
 }
 
 /// The goal ankle positions (left, right) of the goal pose, feet `width` apart.
@@ -983,7 +967,7 @@ pub fn ara_star_with_hand_over(
     let mut succ = Vec::with_capacity(32);
     let mut rounds = 1u32;
     let mut completed_eps = f64::INFINITY;
-    let key = |graph: &Graph, g: u32, h: u32, id: u32, eps: f64| f_key(g, h, graph.turn_part(id, h), eps);
+    let key = f_key;
     for i in 0..graph.nodes.len() {
         graph.nodes[i].set_closed(false);
     }
@@ -991,7 +975,7 @@ pub fn ara_star_with_hand_over(
         graph.nodes[r as usize].g = 0;
         let h = graph.h_of(r);
         if h != UNREACHED {
-            push_open(&mut open, Reverse((key(graph, 0, h, r, eps), h, r)));
+            push_open(&mut open, Reverse((key(0, h, eps), h, r)));
         }
     }
     let stop;
@@ -1007,7 +991,7 @@ pub fn ara_star_with_hand_over(
             }
             open.pop();
             let n = &graph.nodes[id as usize];
-            if n.closed() || key(graph, n.g, h, id, eps) != fk {
+            if n.closed() || key(n.g, h, eps) != fk {
                 continue; // stale entry
             }
             if limits.out_of_budget(graph.expansions) {
@@ -1070,7 +1054,7 @@ pub fn ara_star_with_hand_over(
                     if sn.closed() {
                         incons.push((s, sh));
                     } else {
-                        push_open(&mut open, Reverse((key(graph, ng, sh, s, eps), sh, s)));
+                        push_open(&mut open, Reverse((key(ng, sh, eps), sh, s)));
                     }
                 }
             }
@@ -1100,7 +1084,7 @@ pub fn ara_star_with_hand_over(
         ids.dedup_by_key(|e| e.0);
         for (id, h) in ids {
             let n = &graph.nodes[id as usize];
-            push_open(&mut open, Reverse((key(graph, n.g, h, id, eps), h, id)));
+            push_open(&mut open, Reverse((key(n.g, h, eps), h, id)));
         }
     }
     // The bound: goal cost over the smallest g + h still open or inconsistent.
