@@ -140,8 +140,8 @@ struct FootMove {
     /// Ankle x, y, z over `[t_lift, t_land]`.
     path: [Curve; 3],
     yaw: Quintic,
-    /// A kick's sole roll in the air (none for a step).
-    roll: Option<KickRoll>,
+    /// A kick's sole roll and arc in the air (none for a step).
+    kick: Option<KickSwing>,
 }
 
 /// The sole of a kicking foot rolls with the leg's sideways lean: moving the ankle `d` sideways
@@ -155,7 +155,7 @@ struct FootMove {
 /// the knee for its whole speed range just to lengthen the leg), and it stays short of the hip
 /// roll limit (a full circle would raise the foot, and lean the leg, further).
 #[derive(Clone, Copy, Debug)]
-struct KickRoll {
+struct KickSwing {
     home: [f64; 2],
     /// The foot's y axis (world xy).
     side: [f64; 2],
@@ -164,7 +164,7 @@ struct KickRoll {
     hip: [f64; 2],
 }
 
-impl KickRoll {
+impl KickSwing {
     /// Sole roll and ankle rise (m) with the ankle at `(x, y)`.
     fn at(&self, x: f64, y: f64) -> (f64, f64) {
         let d = (x - self.home[0]) * self.side[0] + (y - self.home[1]) * self.side[1];
@@ -176,7 +176,7 @@ impl KickRoll {
     }
 }
 
-/// Fraction of the circle about the hip the kicking ankle follows (see [`KickRoll`]).
+/// Fraction of the circle about the hip the kicking ankle follows (see [`KickSwing`]).
 pub const KICK_ARC: f64 = 0.5;
 
 /// Hip centre → ankle height of a lifted kicking leg (m): THBIP-II's walking posture (thigh +
@@ -243,7 +243,7 @@ impl FootTrack {
             };
         }
         let mut ankle = [m.path[0].eval(t).p, m.path[1].eval(t).p, m.path[2].eval(t).p];
-        let (roll, rise) = m.roll.map_or((0.0, 0.0), |r| r.at(ankle[0], ankle[1]));
+        let (roll, rise) = m.kick.map_or((0.0, 0.0), |r| r.at(ankle[0], ankle[1]));
         ankle[2] += rise;
         FootState {
             ankle,
@@ -709,7 +709,7 @@ pub fn build(plan: &MotionPlan, gaits: &[&Gait], sole: &SoleGeometry, dt: f64) -
                     ],
                     path,
                     yaw: Quintic::rest_to_rest(t_lift, from.yaw, t_land, to_yaw),
-                    roll: None,
+                    kick: None,
                 };
                 feet[si].moves.push(mv);
                 roll_free[si] = tb;
@@ -849,7 +849,7 @@ pub fn build(plan: &MotionPlan, gaits: &[&Gait], sole: &SoleGeometry, dt: f64) -
                     // peak speed is the strength's (`kick_strike_duration`).
                     path: [Curve::rest_at_knots(&kx), Curve::rest_at_knots(&ky), Curve::rest_through(&kz)],
                     yaw: Quintic::rest_to_rest(bounds[1], home.yaw, bounds[6], home.yaw),
-                    roll: Some(KickRoll {
+                    kick: Some(KickSwing {
                         home: [home.x, home.y],
                         side: [-home.yaw.sin(), home.yaw.cos()],
                         hip: [(home.x + support.x) / 2.0, (home.y + support.y) / 2.0],
