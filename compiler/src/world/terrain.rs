@@ -71,16 +71,14 @@ impl<'m> Terrain<'m> {
                 })
                 .collect();
         } else {
-            let base_lo: Vec<i16> = (0..nx * ny)
-                .map(|i| if map.kind[i] == CellKind::Standable { map.height_mm[i] } else { LO_BLOCKED })
-                .collect();
-            let base_hi: Vec<i16> = (0..nx * ny)
-                .map(|i| if map.kind[i] == CellKind::Standable { map.height_mm[i] } else { HI_BLOCKED })
-                .collect();
+            let standable = |i: usize, blocked: i16| {
+                if map.kind[i] == CellKind::Standable { map.height_mm[i] } else { blocked }
+            };
             let mut filter = WindowFilter::new(nx, ny);
-            swing_hi = filter.run(&base_hi, swing_window, true);
-            hi = filter.run(&base_hi, window, true);
-            lo = filter.run(&base_lo, window, false);
+            swing_hi = filter.run(|i| standable(i, HI_BLOCKED), swing_window, true);
+            hi = filter.run(|i| standable(i, HI_BLOCKED), window, true);
+            lo = filter.run(|i| standable(i, LO_BLOCKED), window, false);
+            drop(filter);
             let hazard = hazard_mask(map, tol_mm);
             clearance_mm = distance_transform(&hazard, nx, ny).into_iter().map(clearance_of).collect();
         }
@@ -190,30 +188,51 @@ fn uniform_height(map: &GridMap) -> Option<i16> {
 }
 
 /// Square-window min/max filter (window of half-size `k`, clamped to the grid) by the van
-/// Herk–Gil-Werman scheme, separably: a row pass, then a column pass over whole rows at a time
-/// (contiguous, cache-friendly). About three comparisons per cell and pass, whatever `k`.
+/// Herk–Gil-Werman scheme, separably: a row pass, then a column pass over strips of whole rows
+/// (contiguous, cache-friendly), in place. About three comparisons per cell and pass, whatever
+/// `k`; memory: the output plus two strip buffers.
 struct WindowFilter {
     nx: usize,
     ny: usize,
-    /// Block prefix and suffix extrema of the padded sequence (rows of `nx` for the column pass).
+    /// Block prefix and suffix extrema of the padded sequence (rows of a strip for the column pass).
     prefix: Vec<i16>,
     suffix: Vec<i16>,
+    row: Vec<i16>,
+    strip: Vec<i16>,
 }
+
+/// Columns per strip of the column pass.
+const STRIP: usize = 256;
 
 impl WindowFilter {
     fn new(nx: usize, ny: usize) -> WindowFilter {
-        WindowFilter { nx, ny, prefix: Vec::new(), suffix: Vec::new() }
+        WindowFilter { nx, ny, prefix: Vec::new(), suffix: Vec::new(), row: Vec::new(), strip: Vec::new() }
     }
 
-    fn run(&mut self, input: &[i16], k: usize, max: bool) -> Vec<i16> {
+    /// The filtered grid of `value(cell index)`.
+    fn run(&mut self, value: impl Fn(usize) -> i16, k: usize, max: bool) -> Vec<i16> {
         let (nx, ny) = (self.nx, self.ny);
-        let mut rows = vec![0i16; nx * ny];
-        for iy in 0..ny {
-            let r = iy * nx..(iy + 1) * nx;
-            vhgw(&input[r.clone()], &mut rows[r], nx, 1, k, max, &mut self.prefix, &mut self.suffix);
-        }
         let mut out = vec![0i16; nx * ny];
-        vhgw(&rows, &mut out, ny, nx, k, max, &mut self.prefix, &mut self.suffix);
+        for iy in 0..ny {
+            self.row.clear();
+            self.row.extend((iy * nx..(iy + 1) * nx).map(&value));
+            vhgw(&self.row, &mut out[iy * nx..(iy + 1) * nx], nx, 1, k, max, &mut self.prefix, &mut self.suffix);
+        }
+        for x0 in (0..nx).step_by(STRIP) {
+            let w = STRIP.min(nx - x0);
+            self.strip.clear();
+            for iy in 0..ny {
+                self.strip.extend_from_slice(&out[iy * nx + x0..iy * nx + x0 + w]);
+            }
+            let mut filtered = std::mem::take(&mut self.row);
+            filtered.clear();
+            filtered.resize(w * ny, 0);
+            vhgw(&self.strip, &mut filtered, ny, w, k, max, &mut self.prefix, &mut self.suffix);
+            for iy in 0..ny {
+                out[iy * nx + x0..iy * nx + x0 + w].copy_from_slice(&filtered[iy * w..(iy + 1) * w]);
+            }
+            self.row = filtered;
+        }
         out
     }
 }
@@ -477,12 +496,18 @@ mod tests {
 
     #[test]
     fn van_herk_matches_a_clamped_window_for_every_size() {
-        let (nx, ny) = (11, 7);
+        // Small, and wider than a strip of the column pass.
+        for (nx, ny, ks) in [(11, 7, 0..9), (2 * STRIP + 37, 6, 0..4)] {
+            check_window_filter(nx, ny, ks);
+        }
+    }
+
+    fn check_window_filter(nx: usize, ny: usize, ks: std::ops::Range<usize>) {
         let base: Vec<i16> = (0..nx * ny).map(|i| ((i * 37) % 19) as i16 - 5).collect();
         let mut filter = WindowFilter::new(nx, ny);
-        for k in 0..9 {
-            let hi = filter.run(&base, k, true);
-            let lo = filter.run(&base, k, false);
+        for k in ks {
+            let hi = filter.run(|i| base[i], k, true);
+            let lo = filter.run(|i| base[i], k, false);
             for iy in 0..ny {
                 for ix in 0..nx {
                     let (mut mx, mut mn) = (i16::MIN, i16::MAX);
