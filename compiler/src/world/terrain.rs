@@ -216,7 +216,7 @@ impl WindowFilter {
         for iy in 0..ny {
             self.row.clear();
             self.row.extend((iy * nx..(iy + 1) * nx).map(&value));
-            vhgw(&self.row, &mut out[iy * nx..(iy + 1) * nx], nx, 1, k, max, &mut self.prefix, &mut self.suffix);
+            vhgw_1d(&self.row, &mut out[iy * nx..(iy + 1) * nx], k, max, &mut self.prefix, &mut self.suffix);
         }
         for x0 in (0..nx).step_by(STRIP) {
             let w = STRIP.min(nx - x0);
@@ -234,6 +234,56 @@ impl WindowFilter {
             self.row = filtered;
         }
         out
+    }
+}
+
+/// [`vhgw`] over single values (the row pass), with block loops and no per-item slicing.
+fn vhgw_1d(input: &[i16], out: &mut [i16], k: usize, max: bool, padded: &mut Vec<i16>, blocks: &mut Vec<i16>) {
+    if max {
+        vhgw_1d_with(input, out, k, i16::MIN, i16::max, padded, blocks)
+    } else {
+        vhgw_1d_with(input, out, k, i16::MAX, i16::min, padded, blocks)
+    }
+}
+
+#[inline(always)]
+fn vhgw_1d_with(
+    input: &[i16],
+    out: &mut [i16],
+    k: usize,
+    identity: i16,
+    pick: impl Fn(i16, i16) -> i16,
+    padded: &mut Vec<i16>,
+    blocks: &mut Vec<i16>,
+) {
+    let n = input.len();
+    if n == 0 {
+        return;
+    }
+    let w = 2 * k + 1;
+    let len = (n + 2 * k).div_ceil(w) * w;
+    padded.clear();
+    padded.resize(k, identity);
+    padded.extend_from_slice(input);
+    padded.resize(len, identity);
+    // `blocks` holds the prefix extrema in its first half and the suffix extrema in its second.
+    blocks.clear();
+    blocks.resize(2 * len, identity);
+    let (prefix, suffix) = blocks.split_at_mut(len);
+    for ((p, s), v) in prefix.chunks_exact_mut(w).zip(suffix.chunks_exact_mut(w)).zip(padded.chunks_exact(w)) {
+        let mut acc = identity;
+        for (pj, &x) in p.iter_mut().zip(v) {
+            acc = pick(acc, x);
+            *pj = acc;
+        }
+        let mut acc = identity;
+        for (sj, &x) in s.iter_mut().zip(v).rev() {
+            acc = pick(acc, x);
+            *sj = acc;
+        }
+    }
+    for ((o, &a), &b) in out.iter_mut().zip(&suffix[..n]).zip(&prefix[w - 1..w - 1 + n]) {
+        *o = pick(a, b);
     }
 }
 
