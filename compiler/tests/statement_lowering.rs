@@ -183,3 +183,25 @@ fn the_first_edge_is_found_from_any_offset() {
         }
     }
 }
+
+/// A side step never widens the stance past the model's widest placement, and the total is exact.
+#[test]
+fn side_steps_keep_to_the_widest_placement_and_go_the_whole_way() {
+    let model = TransitionModel::stdlib("thbip2").unwrap();
+    let widest = model.placements.iter().map(|p| p.y).fold(0.0, f64::max);
+    let m = mission(None, Pose2 { x: 0.0, y: 0.0, yaw: 0.0 }, vec![Motion::Sidestep { distance: 0.25 }]);
+    let params = FootstepParams::default();
+    let out = plan_mission_detailed(&m, &GridMap::flat(), &params, &PlanOptions::default());
+    assert!(out.diagnostics.is_empty(), "{:?}", out.diagnostics);
+    let end = common::check_plan(&GridMap::flat(), &params, &model, &out.plan, &|_| false).unwrap();
+    let mut stance = out.plan.start;
+    for a in &out.plan.actions {
+        let Action::Step { to, .. } = a.action else { continue };
+        let i = if to.foot == language::ir::Foot::Left { 0 } else { 1 };
+        stance[i] = to;
+        let width = (stance[0].y - stance[1].y).abs();
+        assert!(width <= widest + 1e-9, "stance {width} m wide, widest placement {widest} m");
+    }
+    let mid = (end[0].y + end[1].y) / 2.0;
+    assert!((mid - 0.25).abs() < 1e-9, "moved {mid} m");
+}

@@ -378,14 +378,16 @@ impl Lowering<'_> {
     }
 
     /// Step sideways: the foot on that side steps out, the other closes, in equal pairs no wider
-    /// than the robot's lateral reach allows.
+    /// than the transition model's widest placement (the widest stance `navigate` uses, and one
+    /// the gait can shift its weight across: at the robot's full 20 cm lateral reach the leg left
+    /// behind would need more ankle roll than the joint has).
     fn sidestep(&mut self, distance: f64) -> Result<(), Diagnostic> {
         if distance.abs() < 1e-9 {
             return Ok(());
         }
         let width = (self.stance[0].x - self.stance[1].x).hypot(self.stance[0].y - self.stance[1].y);
-        let r = &self.ctx.model.reachable;
-        let max_lateral = (r.outer_center[1] + r.outer_radius).min(self.ctx.params.max_step_width);
+        let widest = self.ctx.model.placements.iter().map(|p| p.y).fold(0.0, f64::max);
+        let max_lateral = widest.min(self.ctx.params.max_step_width);
         let per = max_lateral - width;
         if per <= 1e-3 {
             return Err(Diagnostic::error(
