@@ -77,63 +77,6 @@ fn platform_plan_changes_height_within_step_height() {
     assert!((top - 0.08).abs() < 1e-9, "the route crosses the 8 cm platform, highest foothold {top}");
 }
 
-/// The model's rule: a swing that lands at another height than its lift-off and travels at
-/// least `max_swing_onto_other_height` is a step-change placement. The platform route keeps to it
-/// (the checker enforces it) while changing height, and the checker refuses a hand-made step
-/// that breaks it (the trailing foot swung 0.48 m from the floor onto the platform with a `long
-/// wide step`) but accepts the same landing from a lift-off on the platform.
-#[test]
-fn long_swings_to_another_height_are_step_change_placements() {
-    use compiler::plan::{Action, Foothold, MotionPlan, PlannedAction};
-    use language::ir::Foot;
-    let (map, m, out) = plan(scenario("platforms"), START, vec![nav(GOAL, PlannerChoice::AStar, 0.1)]);
-    assert!(out.diagnostics.is_empty(), "{:?}", out.diagnostics);
-    check(&map, &m, &out);
-    let model = TransitionModel::stdlib("thbip2").unwrap();
-    let long = model.reachable.max_swing_onto_other_height;
-    let mut stance = out.plan.start;
-    let mut changes = 0;
-    for a in &out.plan.actions {
-        let Action::Step { to, .. } = a.action else { continue };
-        let i = if to.foot == Foot::Left { 0 } else { 1 };
-        let (from, support) = (stance[i], stance[1 - i]);
-        if (to.z - from.z).abs() > 0.005 {
-            changes += 1;
-            let swing = (to.x - from.x).hypot(to.y - from.y);
-            assert!(
-                swing < long - 1e-9
-                    || common::matches_placement(&model, &model.placements[model.set_end[3]..], &support, &to),
-                "a {swing:.3} m swing to another height with an ordinary placement"
-            );
-        }
-        stance[i] = to;
-    }
-    assert!(changes >= 4, "the route climbs the platforms with both feet ({changes} height changes)");
-    let params = FootstepParams::default();
-    let edge = map_edge_x(&map, 2.5, 0.04);
-    let support = Foothold { foot: Foot::Right, x: edge + 0.15, y: 2.45, z: 0.04, yaw: 0.0 };
-    let to = Foothold { foot: Foot::Left, x: support.x + 0.20, y: support.y + 0.12, z: 0.04, yaw: 0.0 };
-    let step = |from: Foothold| MotionPlan {
-        start: [from, support],
-        actions: vec![PlannedAction { statement: 0, action: Action::Step { to, obstacle_height: 0.04 } }],
-        navigation: vec![],
-    };
-    let from_floor = Foothold { foot: Foot::Left, x: edge - 0.13, y: 2.55, z: 0.0, yaw: 0.0 };
-    let err = common::check_plan(&map, &params, &model, &step(from_floor), &|_| true).unwrap_err();
-    assert!(err.contains("is not a step-change placement"), "{err}");
-    let from_top = Foothold { foot: Foot::Left, x: support.x, y: 2.55, z: 0.04, yaw: 0.0 };
-    common::check_plan(&map, &params, &model, &step(from_top), &|_| true).unwrap();
-}
-
-/// The x of the first cell along row `y` whose height is `z` (m).
-fn map_edge_x(map: &GridMap, y: f64, z: f64) -> f64 {
-    (0..map.nx)
-        .map(|ix| map.origin[0] + (ix as f64 + 0.5) * map.resolution)
-        .find(|&x| (map.height_at(x, y) - z).abs() < 1e-9)
-        .expect("a platform on the row")
-        - map.resolution / 2.0
-}
-
 #[test]
 fn statements_become_checked_footsteps() {
     let stairs = language::ir::Feature {

@@ -217,7 +217,6 @@ pub fn exhausted(
                 "rise",
                 "swing blocked",
                 "no height change",
-                "long swing onto another height",
             ];
             let mut parts: Vec<String> = Vec::new();
             for (i, n) in names.iter().enumerate() {
@@ -231,7 +230,7 @@ pub fn exhausted(
                 span,
                 "no plan for this goal",
             );
-            let most = (0..names.len()).max_by_key(|&i| (rejects.counts[i], std::cmp::Reverse(i)));
+            let most = (0..8).max_by_key(|&i| (rejects.counts[i], std::cmp::Reverse(i)));
             let help = match most.and_then(|i| rejects.first[i].map(|r| r.describe(params))) {
                 Some(why) => format!("steps were refused ({}); most often because {why}", parts.join(", ")),
                 None => "the transition model cannot reach the goal region; widen the goal tolerance".into(),

@@ -37,10 +37,6 @@ pub struct Reachable {
     pub outer_center: [f64; 2],
     pub outer_radius: f64,
     pub step_change_outer_radius: f64,
-    /// A swing that lands at another height than where the foot lifted off (beyond the flatness
-    /// tolerance) and travels at least this far (m) must be a step-change placement (which also
-    /// lands at another height than the support): the gait cannot carry a long swing up or down.
-    pub max_swing_onto_other_height: f64,
     pub inner_center: [f64; 2],
     pub inner_radius: f64,
     pub min_lateral: f64,
@@ -128,10 +124,6 @@ impl TransitionModel {
         let l = &file.lattice;
         if !(l.position > 0.0 && l.position.is_finite()) || l.heading_bins < 4 || l.heading_bins > 1024 {
             return Err("lattice.position must be positive and heading_bins in 4..=1024".into());
-        }
-        let long = file.reachable.max_swing_onto_other_height;
-        if !(long > 0.0 && long.is_finite()) {
-            return Err("reachable.max_swing_onto_other_height must be a positive length".into());
         }
         let bin = 360.0 / l.heading_bins as f64;
         let mut placements = Vec::new();
@@ -319,7 +311,5 @@ mod tests {
         assert!(TransitionModel::from_toml(&too_far).unwrap_err().contains("outside"));
         let wrong_set = good.replacen("set = \"b\"", "set = \"a\"", 1);
         assert!(TransitionModel::from_toml(&wrong_set).unwrap_err().contains("T_a must hold 5"));
-        let no_long_swing = good.replacen("max_swing_onto_other_height = 0.35", "max_swing_onto_other_height = 0.0", 1);
-        assert!(TransitionModel::from_toml(&no_long_swing).unwrap_err().contains("max_swing_onto_other_height"));
     }
 }

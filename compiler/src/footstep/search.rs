@@ -296,9 +296,9 @@ pub struct Goal {
 /// How many candidate steps were refused, by constraint (for failure diagnostics).
 #[derive(Clone, Debug, Default)]
 pub struct RejectStats {
-    pub counts: [u64; 9],
+    pub counts: [u64; 8],
     /// The first rejection of each kind (deterministic), for naming a location.
-    pub first: [Option<Reject>; 9],
+    pub first: [Option<Reject>; 8],
 }
 
 fn reject_kind(r: &Reject) -> usize {
@@ -311,7 +311,6 @@ fn reject_kind(r: &Reject) -> usize {
         Reject::Rise { .. } => 5,
         Reject::SwingBlocked { .. } => 6,
         Reject::NoHeightChange => 7,
-        Reject::LongSwingOnRise { .. } => 8,
     }
 }
 
@@ -679,21 +678,15 @@ impl<'a> Graph<'a> {
             return false;
         }
         let hold = self.world_hold(nk, z);
-        let swing = dist(hold.x - other.x, hold.y - other.y);
-        let g_z = crate::world::mm(other.z);
-        let lift = (z as i32 - g_z as i32).abs();
-        if !step_change && lift > tol && swing >= self.model.reachable.max_swing_onto_other_height - 1e-9 {
-            self.rejects.add(Reject::LongSwingOnRise { swing });
-            return false;
-        }
         let key = nk.state(i as u8);
+        let g_z = crate::world::mm(other.z);
         let (a, b) = ((other.x, other.y, other.yaw), (hold.x, hold.y, hold.yaw));
         if let Err(r) = swing_clearance_swept(self.terrain, self.params, a, b, z.max(g_z)) {
             self.rejects.add(r);
             return false;
         }
         let c = &self.options.costs;
-        let swing_mm = (swing * 1000.0).round() as u32;
+        let swing_mm = (dist(hold.x - other.x, hold.y - other.y) * 1000.0).round() as u32;
         let clearance = self.terrain.clearance(hold.x, hold.y) - self.params.sole_radius();
         let near = if clearance < c.near_distance {
             ((1.0 - clearance.max(0.0) / c.near_distance) * c.near_obstacle as f64).round() as u32

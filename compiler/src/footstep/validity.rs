@@ -36,8 +36,6 @@ pub enum Reject {
     SwingBlocked { x: f64, y: f64, above: f64 },
     /// A step-change placement that lands on the support's own height.
     NoHeightChange,
-    /// A swing this long (m) to another height than its lift-off that is not a step-change placement.
-    LongSwingOnRise { swing: f64 },
 }
 
 impl Reject {
@@ -70,9 +68,6 @@ impl Reject {
                 params.step_over_height * 100.0
             ),
             Reject::NoHeightChange => "a step-change placement must land on another height".into(),
-            Reject::LongSwingOnRise { swing } => {
-                format!("a swing of {:.0} cm onto another height must be a step-change placement", swing * 100.0)
-            }
         }
     }
 }

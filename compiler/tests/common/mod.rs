@@ -159,16 +159,6 @@ pub fn corridor_high(map: &GridMap, p: &FootstepParams, a: &Foothold, b: &Footho
 /// Whether a relative placement matches one of the model's (mirrored for the right foot),
 /// within the lattice rounding.
 pub fn in_model(model: &TransitionModel, support: &Foothold, to: &Foothold) -> bool {
-    matches_placement(model, &model.placements, support, to)
-}
-
-/// Whether the relative placement matches one of `placements` (see [`in_model`]).
-pub fn matches_placement(
-    model: &TransitionModel,
-    placements: &[compiler::footstep::model::Placement],
-    support: &Foothold,
-    to: &Foothold,
-) -> bool {
     let (s, c) = support.yaw.sin_cos();
     let (dx, dy) = (to.x - support.x, to.y - support.y);
     let (lx, mut ly) = (c * dx + s * dy, -s * dx + c * dy);
@@ -180,7 +170,10 @@ pub fn matches_placement(
     }
     let bin = std::f64::consts::TAU / model.heading_bins as f64;
     let tol = model.position * std::f64::consts::FRAC_1_SQRT_2 + 1e-6;
-    placements.iter().any(|pl| (pl.x - lx).hypot(pl.y - ly) <= tol && (pl.yaw_bins as f64 * bin - dyaw).abs() < 1e-6)
+    model
+        .placements
+        .iter()
+        .any(|pl| (pl.x - lx).hypot(pl.y - ly) <= tol && (pl.yaw_bins as f64 * bin - dyaw).abs() < 1e-6)
 }
 
 /// Check every step of a plan; `navigate_steps(statement)` says which statements' steps must
@@ -220,17 +213,6 @@ pub fn check_plan(
         }
         if is_navigate(a.statement) && !in_model(model, &support, &to) {
             return Err(ctx("not a transition of the model".into()));
-        }
-        // The model's rule: a long swing to another height than its lift-off is a step-change
-        // placement.
-        let rise_mm = ((to.z - from.z) * 1000.0).round().abs() as i32;
-        let swing = (to.x - from.x).hypot(to.y - from.y);
-        if is_navigate(a.statement)
-            && rise_mm > tol
-            && swing >= model.reachable.max_swing_onto_other_height - 1e-9
-            && !matches_placement(model, &model.placements[model.set_end[3]..], &support, &to)
-        {
-            return Err(ctx(format!("a {swing:.3} m swing onto another height is not a step-change placement")));
         }
         stance[i] = to;
     }
