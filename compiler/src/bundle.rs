@@ -97,6 +97,25 @@ pub struct FootstepRecord {
     pub t_liftoff: f64,
 }
 
+/// One line per footstep, rounded to 1 mm, 0.1° and 1 ms: `inspect` prints it and the golden
+/// summaries hold it.
+impl fmt::Display for FootstepRecord {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "#{:<3} {} x {:+.3} y {:+.3} z {:+.3} yaw {:+6.1}°  down {:7.3} s  up {:7.3} s",
+            self.index,
+            self.foot,
+            self.x,
+            self.y,
+            self.z,
+            self.yaw.to_degrees(),
+            self.t_touchdown,
+            self.t_liftoff
+        )
+    }
+}
+
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PhaseRecord {
     /// e.g. `stand`, `double_support`, `single_support`, `kick_strike`.

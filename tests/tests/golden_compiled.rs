@@ -14,7 +14,7 @@ fn root() -> PathBuf {
 }
 
 /// Rounded so that harmless floating-point changes do not churn the golden files: positions to
-/// 1 mm, angles to 0.1°, times to 1 ms, margins to 1 mm, ratios to 1 %.
+/// 1 mm, angles to 0.1°, times to 1 ms (footsteps as `inspect` prints them), margins to 1 mm, ratios to 1 %.
 fn summary(name: &str) -> Result<String, String> {
     let path = root().join("examples").join(name);
     let (db, checked) = language::check_file(&path).map_err(|e| format!("{name}: {e}"))?;
@@ -44,18 +44,7 @@ fn summary(name: &str) -> Result<String, String> {
             writeln!(s, "mission {} samples {} duration {:.3} s", mission.name, h.sample_count, c.timeline.duration());
         let _ = writeln!(s, "footsteps {}", h.footsteps.len());
         for f in &h.footsteps {
-            let _ = writeln!(
-                s,
-                "  {:>3} {} {:>7.3} {:>7.3} {:>6.3} {:>7.1} down {:>8.3} up {:>8.3}",
-                f.index,
-                f.foot,
-                f.x,
-                f.y,
-                f.z,
-                f.yaw.to_degrees(),
-                f.t_touchdown,
-                f.t_liftoff
-            );
+            let _ = writeln!(s, "  {f}");
         }
         let _ = writeln!(s, "phases {}", h.phases.len());
         for p in &h.phases {

@@ -44,18 +44,7 @@ pub fn summary(b: &Bundle, name: &str) -> String {
     let _ = writeln!(s, "joints      {}", h.joint_names.join(", "));
     let _ = writeln!(s, "footsteps   {}", h.footsteps.len());
     for f in &h.footsteps {
-        let _ = writeln!(
-            s,
-            "  #{:<3} {} x {:+.3} y {:+.3} z {:+.3} yaw {:+7.2}°  down {:7.3} s  up {:7.3} s",
-            f.index,
-            f.foot,
-            f.x,
-            f.y,
-            f.z,
-            f.yaw.to_degrees(),
-            f.t_touchdown,
-            f.t_liftoff
-        );
+        let _ = writeln!(s, "  {f}");
     }
     let _ = writeln!(s, "phases      {}", h.phases.len());
     let mut counts: Vec<(&str, usize, f64)> = Vec::new();
