@@ -141,23 +141,7 @@ pub fn for_cells_in_quad(map: &crate::world::GridMap, quad: &[[f64; 2]; 4], mut 
     let iy1 = (iy1 as usize).min(map.ny.saturating_sub(1));
     for iy in iy0..=iy1 {
         let cy = map.origin[1] + (iy as f64 + 0.5) * res;
-        let (mut xa, mut xb) = (f64::INFINITY, f64::NEG_INFINITY);
-        for e in 0..4 {
-            let (p, q) = (quad[e], quad[(e + 1) % 4]);
-            if (p[1] <= cy && q[1] >= cy) || (q[1] <= cy && p[1] >= cy) {
-                if (q[1] - p[1]).abs() < 1e-15 {
-                    xa = xa.min(p[0].min(q[0]));
-                    xb = xb.max(p[0].max(q[0]));
-                } else {
-                    let x = p[0] + (cy - p[1]) / (q[1] - p[1]) * (q[0] - p[0]);
-                    xa = xa.min(x);
-                    xb = xb.max(x);
-                }
-            }
-        }
-        if xa > xb {
-            continue;
-        }
+        let Some((xa, xb)) = row_span(quad, cy) else { continue };
         let col = |x: f64| (x - map.origin[0]) / res - 0.5;
         let ix0 = col(xa).ceil().max(0.0) as usize;
         let ix1 = col(xb).floor();
@@ -229,23 +213,7 @@ pub fn foothold_height_exact(terrain: &Terrain, params: &FootstepParams, sole: &
     for iy in iy0..=iy1 {
         let cy = map.origin[1] + (iy as f64 + 0.5) * res;
         // The outer rectangle's x-interval on this row of cell centres: only those cells.
-        let (mut xa, mut xb) = (f64::INFINITY, f64::NEG_INFINITY);
-        for e in 0..4 {
-            let (p, q) = (corners[e], corners[(e + 1) % 4]);
-            if (p[1] <= cy && q[1] >= cy) || (q[1] <= cy && p[1] >= cy) {
-                if (q[1] - p[1]).abs() < 1e-15 {
-                    xa = xa.min(p[0].min(q[0]));
-                    xb = xb.max(p[0].max(q[0]));
-                } else {
-                    let x = p[0] + (cy - p[1]) / (q[1] - p[1]) * (q[0] - p[0]);
-                    xa = xa.min(x);
-                    xb = xb.max(x);
-                }
-            }
-        }
-        if xa > xb {
-            continue;
-        }
+        let Some((xa, xb)) = row_span(&corners, cy) else { continue };
         let ix0 = ((xa - map.origin[0]) / res - 0.5).ceil().max(0.0) as usize;
         let ix1 = ((xb - map.origin[0]) / res - 0.5).floor();
         if ix1 < 0.0 {
@@ -432,4 +400,23 @@ fn corridor_clearance(
         return Err(Reject::SwingBlocked { x, y, above: (h as i32 - z_top as i32) as f64 / 1000.0 });
     }
     Ok(h.max(z_top))
+}
+
+/// The x-interval where the horizontal line `y = cy` crosses a convex quadrilateral, if it does.
+fn row_span(quad: &[[f64; 2]; 4], cy: f64) -> Option<(f64, f64)> {
+    let (mut xa, mut xb) = (f64::INFINITY, f64::NEG_INFINITY);
+    for e in 0..4 {
+        let (p, q) = (quad[e], quad[(e + 1) % 4]);
+        if (p[1] <= cy && q[1] >= cy) || (q[1] <= cy && p[1] >= cy) {
+            if (q[1] - p[1]).abs() < 1e-15 {
+                xa = xa.min(p[0].min(q[0]));
+                xb = xb.max(p[0].max(q[0]));
+            } else {
+                let x = p[0] + (cy - p[1]) / (q[1] - p[1]) * (q[0] - p[0]);
+                xa = xa.min(x);
+                xb = xb.max(x);
+            }
+        }
+    }
+    (xa <= xb).then_some((xa, xb))
 }
