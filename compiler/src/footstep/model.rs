@@ -251,7 +251,8 @@ impl TransitionModel {
 /// The dynamic calling of T_a … T_d: the assessment of the reachable area already expanded.
 ///
 /// A footstep is expanded with T_a first. After expanding set `level` (0 = T_a), the search
-/// calls this with how many of that set's placements were valid (`valid` of `tried`), whether the
+/// calls this with how many of that set's placements land on a valid foothold within the step
+/// height (`valid` of `tried`; the swing is only checked on edges the search can use), whether the
 /// support foot's reachable area is clear (no hazard within reach plus a sole of the support
 /// ankle, from the distance transform) and whether the goal is within reach. It answers whether
 /// to go on to the next set:

@@ -594,10 +594,20 @@ impl<'a> Graph<'a> {
         }
     }
 
-    /// Expand node `id`: push `(successor, step cost, successor's h)` into `out` (cleared first).
-    /// `h` is exact whenever the edge improves the successor's `g` from node `id`'s current `g`
-    /// (the only case a search reads it), [`UNREACHED`] otherwise.
+    /// Expand node `id`: push `(successor, step cost, successor's h)` into `out` (cleared first)
+    /// for every edge that improves its successor's `g` from node `id`'s current `g` (the only
+    /// edges a search reads).
     pub fn successors(&mut self, id: u32, out: &mut Vec<(u32, u32, u32)>) {
+        self.expand(id, out, true);
+    }
+
+    /// [`Graph::successors`] with every valid edge; `h` is exact where the edge improves the
+    /// successor, [`UNREACHED`] otherwise.
+    pub fn all_successors(&mut self, id: u32, out: &mut Vec<(u32, u32, u32)>) {
+        self.expand(id, out, false);
+    }
+
+    fn expand(&mut self, id: u32, out: &mut Vec<(u32, u32, u32)>, improving_only: bool) {
         out.clear();
         self.expansions += 1;
         let (foot, z_mm, g_id) = {
@@ -617,7 +627,7 @@ impl<'a> Graph<'a> {
             let end = self.model.set_end[level];
             for i in start..end {
                 tried += 1;
-                if self.try_step(foot, &hold, z_mm, g_id, &other, placing_left, i, false, out) {
+                if self.try_step(foot, &hold, z_mm, g_id, &other, placing_left, i, false, improving_only, out) {
                     valid += 1;
                 }
             }
@@ -628,7 +638,7 @@ impl<'a> Graph<'a> {
         }
         if !clear_area {
             for i in self.model.set_end[3]..self.model.placements.len() {
-                self.try_step(foot, &hold, z_mm, g_id, &other, placing_left, i, true, out);
+                self.try_step(foot, &hold, z_mm, g_id, &other, placing_left, i, true, improving_only, out);
             }
         }
     }
@@ -644,6 +654,7 @@ impl<'a> Graph<'a> {
         placing_left: bool,
         i: usize,
         step_change: bool,
+        improving_only: bool,
         out: &mut Vec<(u32, u32, u32)>,
     ) -> bool {
         let bins = self.model.heading_bins as i32;
@@ -679,12 +690,6 @@ impl<'a> Graph<'a> {
         }
         let hold = self.world_hold(nk, z);
         let key = nk.state(i as u8);
-        let g_z = crate::world::mm(other.z);
-        let (a, b) = ((other.x, other.y, other.yaw), (hold.x, hold.y, hold.yaw));
-        if let Err(r) = swing_clearance_swept(self.terrain, self.params, a, b, z.max(g_z)) {
-            self.rejects.add(r);
-            return false;
-        }
         let c = &self.options.costs;
         let swing_mm = (dist(hold.x - other.x, hold.y - other.y) * 1000.0).round() as u32;
         let clearance = self.terrain.clearance(hold.x, hold.y) - self.params.sole_radius();
@@ -698,21 +703,31 @@ impl<'a> Graph<'a> {
             + c.turn * dk.unsigned_abs()
             + c.height_per_cm * (rise.unsigned_abs()).div_ceil(10)
             + near;
-        let succ = match self.index.get(key, &self.nodes) {
+        let known = self.index.get(key, &self.nodes);
+        match known {
             Some(s) if self.nodes[s as usize].dead_end() => return true,
-            Some(s) => s,
-            None => {
-                let h = self.h(&hold, support, i as u8);
-                let s = self.nodes.len() as u32;
-                let goal = h != UNREACHED && self.is_goal(&hold, support, i as u8);
-                self.nodes.push(Node::new(key, goal, h == UNREACHED));
-                self.index.insert(key, s, &self.nodes);
-                if h == UNREACHED {
-                    return true; // valid but a dead end: no path to the goal from here
-                }
+            // An edge that cannot improve its successor is ignored by the search: skip the
+            // swing check, the dearest test of all (the landing was valid, which is what the
+            // dynamic calling counts).
+            Some(s) if improving_only && support_g.saturating_add(cost) >= self.nodes[s as usize].g => return true,
+            _ => {}
+        }
+        let g_z = crate::world::mm(other.z);
+        let (a, b) = ((other.x, other.y, other.yaw), (hold.x, hold.y, hold.yaw));
+        if let Err(r) = swing_clearance_swept(self.terrain, self.params, a, b, z.max(g_z)) {
+            self.rejects.add(r);
+            return true;
+        }
+        let Some(succ) = known else {
+            let h = self.h(&hold, support, i as u8);
+            let s = self.nodes.len() as u32;
+            let goal = h != UNREACHED && self.is_goal(&hold, support, i as u8);
+            self.nodes.push(Node::new(key, goal, h == UNREACHED));
+            self.index.insert(key, s, &self.nodes);
+            if h != UNREACHED {
                 out.push((s, cost, h));
-                return true;
-            }
+            } // else valid but a dead end: no path to the goal from here
+            return true;
         };
         // `h` is a function of the state (F and G follow from the key), recomputed, not stored,
         // and only needed when this edge improves the state (else the search ignores it).
@@ -799,7 +814,7 @@ fn goal_shot(
     let mut visited: Vec<u32> = vec![id];
     let mut cur = id;
     for _ in 0..SHOT_STEPS {
-        graph.successors(cur, succ);
+        graph.all_successors(cur, succ);
         let g_cur = graph.nodes[cur as usize].g;
         let mut best: Option<(f64, u32, u32, u32)> = None;
         for &(s, c, h) in succ.iter() {
