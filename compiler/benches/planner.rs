@@ -11,6 +11,7 @@
 // The counting allocator must implement the unsafe `GlobalAlloc` trait.
 #![allow(unsafe_code)]
 
+use compiler::footstep::approach::ApproachTable;
 use compiler::footstep::navigate::navigate;
 use compiler::footstep::scenarios::{GOAL, SCENARIOS, START, map_decl, scenario};
 use compiler::footstep::validity::check_radius;
@@ -100,7 +101,13 @@ struct Row {
     ok: bool,
 }
 
-fn run(map: &GridMap, planner: PlannerChoice, start: Pose2, goal: Pose2) -> (Vec<Row>, f64, usize) {
+fn run(
+    map: &GridMap,
+    approach: &ApproachTable,
+    planner: PlannerChoice,
+    start: Pose2,
+    goal: Pose2,
+) -> (Vec<Row>, f64, usize) {
     let params = FootstepParams::default();
     let model = TransitionModel::stdlib("thbip2").unwrap();
     let options = PlanOptions { budget: Budget::WallClock, ..PlanOptions::default() };
@@ -121,6 +128,7 @@ fn run(map: &GridMap, planner: PlannerChoice, start: Pose2, goal: Pose2) -> (Vec
             &terrain,
             &params,
             &model,
+            Some(approach),
             &options,
             stance(start, 0.10),
             goal,
@@ -146,11 +154,11 @@ fn run(map: &GridMap, planner: PlannerChoice, start: Pose2, goal: Pose2) -> (Vec
     (rows, pre, pre_mem)
 }
 
-fn print(name: &str, map: &GridMap, planner: PlannerChoice, start: Pose2, goal: Pose2) {
+fn print(name: &str, map: &GridMap, approach: &ApproachTable, planner: PlannerChoice, start: Pose2, goal: Pose2) {
     if !selected(name) {
         return;
     }
-    let (rows, pre, pre_mem) = run(map, planner, start, goal);
+    let (rows, pre, pre_mem) = run(map, approach, planner, start, goal);
     let r = &rows[0];
     let first = rows.iter().all(|r| r.first.is_some()).then(|| median(rows.iter().map(|r| r.first.unwrap()).collect()));
     let opt =
@@ -178,6 +186,15 @@ fn main() {
     println!(
         "Footstep planner (FootstepParams::default, stdlib thbip2 transitions, median of {RUNS} runs, wall-clock deadline 2 s)"
     );
+    // The free-space approach table depends on the model and the options only: once per run,
+    // as `plan_mission` builds it once per mission.
+    let t = Instant::now();
+    let approach = ApproachTable::for_options(&TransitionModel::stdlib("thbip2").unwrap(), &PlanOptions::default());
+    println!(
+        "approach table (once per model): {:.1} ms, {:.1} MB",
+        t.elapsed().as_secs_f64() * 1000.0,
+        approach.memory_bytes() as f64 / 1e6
+    );
     println!();
     println!(
         "| scenario               | planner  | pre ms  | pre MB | first ms | first exp | ε=1 ms   | expansions  | ε     | steps | cost     | peak MB | ok   |"
@@ -193,7 +210,7 @@ fn main() {
             _ => &[PlannerChoice::Auto, PlannerChoice::AStar, PlannerChoice::Rrt],
         };
         for &p in planners {
-            print(name, &map, p, START, GOAL);
+            print(name, &map, &approach, p, START, GOAL);
         }
     }
     // Scaling: a 30 m × 15 m hall with pillars, across 25 m.
@@ -216,6 +233,6 @@ fn main() {
         let decl = map_decl("hall", [30.0, 15.0], res, features);
         let map = GridMap::from_decl(&decl, &|p| std::fs::read(p)).unwrap();
         let (start, goal) = (Pose2 { x: 1.0, y: 7.5, yaw: 0.0 }, Pose2 { x: 26.0, y: 7.0, yaw: 0.0 });
-        print(&format!("hall 30×15 m @ {res} m"), &map, PlannerChoice::AStar, start, goal);
+        print(&format!("hall 30×15 m @ {res} m"), &map, &approach, PlannerChoice::AStar, start, goal);
     }
 }

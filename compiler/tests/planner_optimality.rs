@@ -1,5 +1,6 @@
 //! A* with ε = 1 against an exhaustive uniform-cost search over the same footstep graph.
 
+use compiler::footstep::approach::ApproachTable;
 use compiler::footstep::heuristic::DistanceToGoal;
 use compiler::footstep::navigate::{goal_footholds, navigate};
 use compiler::footstep::scenarios::map_decl;
@@ -72,14 +73,18 @@ fn exhaustive(
                 heap.push(Reverse((nd, s)));
             }
         }
-        assert!(g.nodes.len() < 1_500_000, "exhaustive search too large");
+        assert!(g.nodes.len() < 6_000_000, "exhaustive search too large");
     }
     None
 }
 
 fn small_map(features: Vec<FeatureKind>) -> GridMap {
+    sized_map([1.0, 0.8], features)
+}
+
+fn sized_map(size: [f64; 2], features: Vec<FeatureKind>) -> GridMap {
     let f = features.into_iter().map(|kind| Feature { kind, span: Default::default() }).collect();
-    GridMap::from_decl(&map_decl("small", [1.0, 0.8], 0.01, f), &|p| std::fs::read(p)).unwrap()
+    GridMap::from_decl(&map_decl("small", size, 0.01, f), &|p| std::fs::read(p)).unwrap()
 }
 
 #[test]
@@ -92,6 +97,8 @@ fn astar_at_epsilon_one_matches_exhaustive_search() {
     let cases = [
         (vec![], a, Pose2 { x: 0.46, y: 0.4, yaw: 0.0 }),
         (vec![], a, Pose2 { x: 0.38, y: 0.42, yaw: 0.0 }),
+        // Beside the start: where the approach table's bound is tighter than the distance bound.
+        (vec![], a, Pose2 { x: 0.3, y: 0.52, yaw: 0.0 }),
         (
             vec![FeatureKind::Strip { center: [0.395, 0.4], size: [0.03, 0.5], yaw: 0.0, height: 0.02 }],
             a,
@@ -110,8 +117,18 @@ fn astar_at_epsilon_one_matches_exhaustive_search() {
             Pose2 { x: 0.46, y: 0.4, yaw: 0.0 },
         ),
     ];
-    for (i, (features, start, goal)) in cases.into_iter().enumerate() {
-        let map = small_map(features);
+    // Turning on the spot, on a map small enough for the exhaustive search: where the approach
+    // table's bound is tighter than the distance bound.
+    let c = Pose2 { x: 0.25, y: 0.25, yaw: 0.0 };
+    let turning = [
+        (vec![], c, Pose2 { x: 0.25, y: 0.25, yaw: std::f64::consts::FRAC_PI_2 }),
+        (vec![], c, Pose2 { x: 0.25, y: 0.27, yaw: -std::f64::consts::FRAC_PI_4 }),
+    ];
+    let cases = cases.into_iter().map(|c| (small_map(c.0), c.1, c.2));
+    let cases = cases.chain(turning.into_iter().map(|c| (sized_map([0.5, 0.5], c.0), c.1, c.2)));
+    // The free-space approach bound must keep A* exact too.
+    let approach = ApproachTable::for_options(&model, &options);
+    for (i, (map, start, goal)) in cases.enumerate() {
         let terrain = Terrain::new(
             &map,
             check_radius(&params, map.resolution),
@@ -123,6 +140,7 @@ fn astar_at_epsilon_one_matches_exhaustive_search() {
             &terrain,
             &params,
             &model,
+            Some(&approach),
             &options,
             stance(start),
             goal,
@@ -139,6 +157,7 @@ fn astar_at_epsilon_one_matches_exhaustive_search() {
             &terrain,
             &params,
             &model,
+            Some(&approach),
             &PlanOptions::default(),
             stance(start),
             goal,

@@ -8,6 +8,7 @@
 // Diagnostics are the project's one error type (136 B); these are cold paths.
 #![allow(clippy::result_large_err)]
 
+use super::approach::ApproachTable;
 use super::model::TransitionModel;
 use super::navigate::{NavOutcome, navigate};
 use super::params::{FootstepParams, PlanOptions};
@@ -18,6 +19,7 @@ use crate::world::GridMap;
 use crate::world::terrain::Terrain;
 use language::ir::{Foot, Mission, Motion, Statement};
 use language::{Diagnostic, Span};
+use std::cell::OnceCell;
 
 /// The plan and everything learnt on the way (for `plot` and reports).
 #[derive(Clone, Debug)]
@@ -78,7 +80,7 @@ pub fn plan_mission_detailed(
     };
     let radius = super::validity::check_radius(params, world.resolution);
     let terrain = Terrain::new(world, radius, swing_radius(params, world.resolution), params.flatness);
-    let ctx = Ctx { terrain: &terrain, params, model: &model, options };
+    let ctx = Ctx { terrain: &terrain, params, model: &model, options, approach: OnceCell::new() };
     // The start stance: feet side by side at the start pose, the gait's stance width apart.
     let s = mission.start;
     let width = if mission.gait.step_width > 0.0 { mission.gait.step_width } else { params.stance_width };
@@ -138,6 +140,14 @@ struct Ctx<'a> {
     params: &'a FootstepParams,
     model: &'a TransitionModel,
     options: &'a PlanOptions,
+    /// Built at the first `navigate` (it depends only on the model and the options).
+    approach: OnceCell<ApproachTable>,
+}
+
+impl Ctx<'_> {
+    fn approach(&self) -> &ApproachTable {
+        self.approach.get_or_init(|| ApproachTable::for_options(self.model, self.options))
+    }
 }
 
 fn idx(foot: Foot) -> usize {
@@ -252,6 +262,7 @@ impl Lowering<'_> {
                     self.ctx.terrain,
                     self.ctx.params,
                     self.ctx.model,
+                    Some(self.ctx.approach()),
                     self.ctx.options,
                     *self.stance,
                     *goal,

@@ -9,6 +9,7 @@
 //! statement, [`diagnose`] naming the blocking constraint, [`lower`] statements → plan, [`svg`]
 //! the plan picture.
 
+pub mod approach;
 pub mod diagnose;
 pub mod heuristic;
 pub mod lower;

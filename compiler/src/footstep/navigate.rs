@@ -7,6 +7,7 @@
 //! the two plans, with A*'s ε bound on it. Every expansion, of A* and of the RRT's local
 //! searches, counts against the one deterministic budget.
 
+use super::approach::ApproachTable;
 use super::diagnose;
 use super::heuristic::DistanceToGoal;
 use super::model::TransitionModel;
@@ -53,6 +54,7 @@ pub fn navigate(
     terrain: &Terrain,
     params: &FootstepParams,
     model: &TransitionModel,
+    approach: Option<&ApproachTable>,
     options: &PlanOptions,
     stance: [Foothold; 2],
     goal: Pose2,
@@ -132,7 +134,11 @@ pub fn navigate(
         }
         Budget::WallClock => (options.max_expansions, Some((t0, deadline))),
     };
-    let mut graph = Graph::new(terrain, params, model, options, &heuristic, goal_region);
+    let new_graph = || {
+        let g = Graph::new(terrain, params, model, options, &heuristic, goal_region);
+        if let Some(t) = approach { g.with_approach(t) } else { g }
+    };
+    let mut graph = new_graph();
     let mut roots = Vec::new();
     for (support, other) in [(right, left), (left, right)] {
         match graph.add_root(support, other) {
@@ -177,7 +183,7 @@ pub fn navigate(
         // cost as the incumbent to beat: the cheaper plan of the two wins, with A*'s ε bound.
         let mut handed: Option<(super::rrt::RrtResult, (u64, f64))> = None;
         let mut hand = |left_over: u64| {
-            let mut fresh = Graph::new(terrain, params, model, options, &heuristic, goal_region);
+            let mut fresh = new_graph();
             let fresh_roots: Vec<u32> =
                 [(right, left), (left, right)].iter().filter_map(|(s, o)| fresh.add_root(*s, *o).ok()).collect();
             let r = run_rrt(&mut fresh, &fresh_roots, left_over, wall, options, terrain, stance, goal, t0);

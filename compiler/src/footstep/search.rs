@@ -23,6 +23,7 @@
 //! terrain windows could not decide are cached (16 bytes each). About 3.4 states are generated
 //! per expansion: ~100–150 B per expansion in all (the bench's 2 s runs peak at 15–45 MB).
 
+use super::approach::ApproachTable;
 use super::heuristic::DistanceToGoal;
 use super::model::{TransitionModel, escalate};
 use super::params::{FootstepParams, PlanOptions};
@@ -359,6 +360,10 @@ pub struct Graph<'a> {
     root_z: Vec<i16>,
     pub rejects: RejectStats,
     max_swing: f64,
+    /// The free-space approach bound, when it holds for this goal region.
+    approach: Option<&'a ApproachTable>,
+    /// Goal pose with its heading's sine and cosine (for the approach table).
+    goal_frame: (f64, f64, f64, f64, f64),
     pub expansions: u64,
 }
 
@@ -404,8 +409,16 @@ impl<'a> Graph<'a> {
             root_z: Vec::new(),
             rejects: RejectStats::default(),
             max_swing: model.max_swing(),
+            approach: None,
+            goal_frame: goal_frame(goal),
             expansions: 0,
         }
+    }
+
+    /// Also bound the cost by `table` (see [`super::approach`]), if it holds for the goal region.
+    pub fn with_approach(mut self, table: &'a ApproachTable) -> Graph<'a> {
+        self.approach = table.fits(self.goal.tolerance, self.goal.yaw_tolerance).then_some(table);
+        self
     }
 
     /// An empty graph over the same map, robot and model with another goal, heuristic and
@@ -430,6 +443,8 @@ impl<'a> Graph<'a> {
             root_z: Vec::new(),
             rejects: RejectStats::default(),
             max_swing: self.max_swing,
+            approach: self.approach.filter(|t| t.fits(goal.tolerance, goal.yaw_tolerance)),
+            goal_frame: goal_frame(goal),
             expansions: 0,
         }
     }
@@ -560,7 +575,13 @@ impl<'a> Graph<'a> {
         let by_turn = (turn_bins as f64 / self.model.max_turn_bins().max(1) as f64).ceil() as u64;
         let steps = by_g.max(by_f).max(by_turn).max(1);
         let dist_mm = ((df + dg) * 1000.0).floor().max(0.0) as u64;
-        (steps * c.step as u64 + dist_mm + turn_bins * c.turn as u64).min(UNREACHED as u64 - 1) as u32
+        // Steps and turns, and swing length, are separate parts of the cost: each has its bound.
+        let mut steps_turns = steps * c.step as u64 + turn_bins * c.turn as u64;
+        if let Some(t) = self.approach {
+            steps_turns =
+                steps_turns.max(t.lower_bound(f.x, f.y, f.yaw, f.foot == Foot::Right, self.goal_frame) as u64);
+        }
+        (steps_turns + dist_mm).min(UNREACHED as u64 - 1) as u32
     }
 
     fn is_goal(&self, f: &Foothold, g: &Foothold, prev: u8) -> bool {
@@ -768,6 +789,11 @@ impl<'a> Graph<'a> {
     pub fn memory_bytes(&self) -> usize {
         self.nodes.bytes() + self.index.slots.len() * 4 + self.feet.capacity() * (std::mem::size_of::<(u64, u32)>() + 1)
     }
+}
+
+fn goal_frame(goal: Goal) -> (f64, f64, f64, f64, f64) {
+    let (s, c) = goal.pose.yaw.sin_cos();
+    (goal.pose.x, goal.pose.y, goal.pose.yaw, s, c)
 }
 
 /// `√(dx² + dy²)` (no overflow care needed at map scales; cheaper than `hypot`).
