@@ -124,3 +124,53 @@ fn stairs_mission_verifies_with_tracking_within_2_mm() {
     assert!(top - z[0] > 0.09, "pelvis rises {} m on the stairs", top - z[0]);
     assert!((z[z.len() - 1] - z[0]).abs() < 1e-6, "start {} end {}", z[0], z[z.len() - 1]);
 }
+
+/// The closest the planner lets a strip come to a sole: its clearance margin plus a cell.
+fn planner_gap() -> f64 {
+    let p = compiler::footstep::FootstepParams::from_model(model());
+    p.clearance + 0.01
+}
+
+/// A 3 cm strip of `width` m under the right foot's `swing` from x = 0 to `swing` m, at an
+/// angle `phi` (rad) to the path: the cells whose `s = x cos φ + y sin φ` lies in
+/// `[near, near + width)`.
+fn step_over(swing: f64, phi: f64, near: f64, width: f64) -> Result<Compiled, Vec<language::Diagnostic>> {
+    let h = swing / 2.0;
+    let mut fx = terrain_walk(&[(h, 0.0), (2.0 * h, 0.0), (3.0 * h, 0.0), (4.0 * h, 0.0)], tab1);
+    if let compiler::plan::Action::Step { obstacle_height, .. } = &mut fx.plan.actions[1].action {
+        *obstacle_height = 0.03;
+    }
+    let (sn, cs) = phi.sin_cos();
+    // Under the right foot's band only (y < 0), clear of the left sole beside it.
+    let strip = move |x: f64, y: f64| {
+        let s = x * cs + y * sn;
+        if (near..near + width).contains(&s) && y < 0.0 { 0.03 } else { 0.0 }
+    };
+    compile_plan(&fx.db, model(), &fx.mission, &fx.plan, &strip, &CompileOptions::default())
+}
+
+#[test]
+fn a_swing_clears_a_strip_just_ahead_of_the_lift_off_toe_or_behind_the_landing_heel() {
+    let sole = &model().config.sole;
+    let half = tab1(Default::default()).step_width / 2.0;
+    let width = 0.04;
+    // The right sole's corners with the ankle at `ax` (y = −half).
+    let corners = |ax: f64| {
+        let (x0, x1, y0, y1) = (ax - sole.heel, ax + sole.toe, -half - sole.outer, -half + sole.inner);
+        [(x0, y0), (x0, y1), (x1, y0), (x1, y1)]
+    };
+    // Straight across the path, and at the angle of the stdlib strips example (a 22.5° foot
+    // over a strip square to the map).
+    let angles = [0.0, -std::f64::consts::FRAC_PI_8, std::f64::consts::FRAC_PI_8];
+    for (swing, phi) in [0.32, 0.40].into_iter().flat_map(|s| angles.map(|a| (s, a))) {
+        let s = |(x, y): (f64, f64)| x * phi.cos() + y * phi.sin();
+        let toe = corners(0.0).into_iter().map(s).fold(f64::NEG_INFINITY, f64::max);
+        let heel = corners(swing).into_iter().map(s).fold(f64::INFINITY, f64::min);
+        for near in [toe + planner_gap(), heel - planner_gap() - width] {
+            if let Err(d) = step_over(swing, phi, near, width) {
+                let codes: Vec<String> = d.iter().map(|d| format!("{} {}", d.code, d.message)).collect();
+                panic!("{swing} m swing, strip at {phi} rad from s = {near:.3} m: {codes:?}");
+            }
+        }
+    }
+}

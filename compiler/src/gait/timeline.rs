@@ -404,8 +404,9 @@ const SWING_TOE_DOWN: f64 = 0.35;
 /// 1 − `APEX_START`); the toe-down pitch peaks there.
 const APEX_START: f64 = 0.35;
 /// Fraction of the swing an obstacle step spends rising before the foot moves forward (and
-/// descending after it stops).
-const OBSTACLE_RISE: f64 = 0.125;
+/// descending after it stops): enough for a 0.40 m swing (the longest placement pair) to clear a
+/// strip as close to either sole as the planner allows (`gait_terrain.rs`); an eighth was not.
+const OBSTACLE_RISE: f64 = 0.2;
 
 /// Toe-off sole pitch: the heel-strike pitch, raised when the trailing foot starts further behind
 /// the stance foot than in Tab. 1 (`trail`, m). There a straight leg would need more hip extension
@@ -708,7 +709,9 @@ pub fn build(plan: &MotionPlan, gaits: &[&Gait], sole: &SoleGeometry, dt: f64) -
                         Curve::rest_through(&[(t_land, -heel_pitch), (tb.max(t_land + dt), 0.0)]),
                     ],
                     path,
-                    yaw: Quintic::rest_to_rest(t_lift, from.yaw, t_land, to_yaw),
+                    // The sole turns as the ankle travels (so over an obstacle it does not turn
+                    // while it rises): the planner's swept band assumes no lead.
+                    yaw: Quintic::rest_to_rest(t_go, from.yaw, t_stop, to_yaw),
                     kick: None,
                 };
                 feet[si].moves.push(mv);
