@@ -360,8 +360,10 @@ pub struct Graph<'a> {
     root_z: Vec<i16>,
     pub rejects: RejectStats,
     max_swing: f64,
-    /// The free-space approach bound, when it holds for this goal region.
+    /// The free-space approach bound, when it holds for this goal region, and whether the
+    /// heuristic uses it now (from ARA*'s second round on, see [`ara_star_with_hand_over`]).
     approach: Option<&'a ApproachTable>,
+    approach_on: bool,
     /// Goal pose with its heading's sine and cosine (for the approach table).
     goal_frame: (f64, f64, f64, f64, f64),
     pub expansions: u64,
@@ -410,6 +412,7 @@ impl<'a> Graph<'a> {
             rejects: RejectStats::default(),
             max_swing: model.max_swing(),
             approach: None,
+            approach_on: false,
             goal_frame: goal_frame(goal),
             expansions: 0,
         }
@@ -444,6 +447,7 @@ impl<'a> Graph<'a> {
             rejects: RejectStats::default(),
             max_swing: self.max_swing,
             approach: self.approach.filter(|t| t.fits(goal.tolerance, goal.yaw_tolerance)),
+            approach_on: false,
             goal_frame: goal_frame(goal),
             expansions: 0,
         }
@@ -536,7 +540,7 @@ impl<'a> Graph<'a> {
         let (hold, from) = (self.hold(id), self.other_foot_of_parent(id));
         let top = z.max(crate::world::mm(from.z));
         let (a, b) = ((from.x, from.y, from.yaw), (hold.x, hold.y, hold.yaw));
-        let high = swing_clearance_swept(self.terrain, self.params, a, b, top).unwrap_or(top);
+        let high = swing_clearance_swept(self.terrain, self.params, hold.foot, a, b, top).unwrap_or(top);
         high as f64 / 1000.0
     }
 
@@ -577,7 +581,7 @@ impl<'a> Graph<'a> {
         let dist_mm = ((df + dg) * 1000.0).floor().max(0.0) as u64;
         // Steps and turns, and swing length, are separate parts of the cost: each has its bound.
         let mut steps_turns = steps * c.step as u64 + turn_bins * c.turn as u64;
-        if let Some(t) = self.approach {
+        if let Some(t) = self.approach.filter(|_| self.approach_on) {
             steps_turns =
                 steps_turns.max(t.lower_bound(f.x, f.y, f.yaw, f.foot == Foot::Right, self.goal_frame) as u64);
         }
@@ -735,7 +739,7 @@ impl<'a> Graph<'a> {
         }
         let g_z = crate::world::mm(other.z);
         let (a, b) = ((other.x, other.y, other.yaw), (hold.x, hold.y, hold.yaw));
-        if let Err(r) = swing_clearance_swept(self.terrain, self.params, a, b, z.max(g_z)) {
+        if let Err(r) = swing_clearance_swept(self.terrain, self.params, hold.foot, a, b, z.max(g_z)) {
             self.rejects.add(r);
             return true;
         }
@@ -1116,6 +1120,18 @@ pub fn ara_star_with_hand_over(
         ids.append(&mut incons);
         ids.sort_unstable();
         ids.dedup_by_key(|e| e.0);
+        // The approach table joins the heuristic once there is a plan to improve: its sharp
+        // rise at the table's edge draws a strongly weighted first search along that edge
+        // (a local minimum of its own), while the later, less weighted rounds gain from it.
+        // Every round of ARA* is a weighted A* of its own, so the heuristic may change between
+        // rounds; the states' h are recomputed with it.
+        let switch = graph.approach.is_some() && !graph.approach_on;
+        if switch {
+            graph.approach_on = true;
+            for e in ids.iter_mut() {
+                e.1 = graph.h_of(e.0);
+            }
+        }
         for (id, h) in ids {
             let n = &graph.nodes[id as usize];
             push_open(&mut open, Reverse((key(n.g, h, eps), h, id)));
