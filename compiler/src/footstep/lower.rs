@@ -203,8 +203,8 @@ fn check_step(
         return Err(StepError::Reach { x: lx, y: ly, yaw: dyaw });
     }
     let zt = crate::world::mm(from.z.max(z as f64 / 1000.0));
-    let high =
-        swing_clearance_swept(ctx.terrain, p, (from.x, from.y, from.yaw), (x, y, yaw), zt).map_err(StepError::Map)?;
+    let high = swing_clearance_swept(ctx.terrain, p, foot, (from.x, from.y, from.yaw), (x, y, yaw), zt)
+        .map_err(StepError::Map)?;
     Ok((Foothold { foot, x, y, z: z as f64 / 1000.0, yaw }, high as f64 / 1000.0))
 }
 

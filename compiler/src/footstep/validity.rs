@@ -8,9 +8,9 @@
 //!
 //! A step from support `F` that swings the other foot from `G` to `N` is valid when `N` is a
 //! valid foothold, the two soles at `F` and `N` keep `foot_gap` apart, the rise or drop
-//! `|z_N − z_F|` is at most the step height, and everything in the swing corridor (the swing
-//! sole's width along the straight path from `G` to `N`) is no higher than the step-over height
-//! above the higher of `z_G` and `z_N`.
+//! `|z_N − z_F|` is at most the step height, and everything the swing sole sweeps (its ankle on
+//! the straight path from `G` to `N`, its heading turning with it) outside the two end soles is no
+//! higher than the step-over height above the higher of `z_G` and `z_N`.
 
 use super::params::FootstepParams;
 use crate::world::terrain::Terrain;
@@ -125,10 +125,16 @@ pub fn soles_too_close(a: &SoleRect, b: &SoleRect, gap: f64) -> bool {
 /// Visit every cell whose centre lies in the convex quadrilateral `quad` (counter-clockwise or
 /// clockwise), row by row: for each row of cell centres the quad's x-interval is computed from
 /// its edges, so only the cells inside are touched.
-pub fn for_cells_in_quad(map: &crate::world::GridMap, quad: &[[f64; 2]; 4], mut f: impl FnMut(usize, usize) -> bool) {
+pub fn for_cells_in_quad(map: &crate::world::GridMap, quad: &[[f64; 2]; 4], f: impl FnMut(usize, usize) -> bool) {
+    for_cells_in_polygon(map, quad, f)
+}
+
+/// [`for_cells_in_quad`] for any convex polygon (vertices in order); `f` returning `false` stops
+/// the scan.
+pub fn for_cells_in_polygon(map: &crate::world::GridMap, poly: &[[f64; 2]], mut f: impl FnMut(usize, usize) -> bool) {
     let res = map.resolution;
     let (mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY);
-    for p in quad {
+    for p in poly {
         y0 = y0.min(p[1]);
         y1 = y1.max(p[1]);
     }
@@ -141,7 +147,7 @@ pub fn for_cells_in_quad(map: &crate::world::GridMap, quad: &[[f64; 2]; 4], mut 
     let iy1 = (iy1 as usize).min(map.ny.saturating_sub(1));
     for iy in iy0..=iy1 {
         let cy = map.origin[1] + (iy as f64 + 0.5) * res;
-        let Some((xa, xb)) = row_span(quad, cy) else { continue };
+        let Some((xa, xb)) = row_span(poly, cy) else { continue };
         let col = |x: f64| (x - map.origin[0]) / res - 0.5;
         let ix0 = col(xa).ceil().max(0.0) as usize;
         let ix1 = col(xb).floor();
@@ -279,7 +285,7 @@ pub fn swing_clearance(
     to: (f64, f64),
     z_top: i16,
 ) -> Result<i16, Reject> {
-    corridor_clearance(terrain, params, from, to, params.sole_inner.max(params.sole_outer), z_top)
+    corridor_clearance(terrain, params, from, to, params.sole_inner.max(params.sole_outer), z_top).map(|(h, _)| h)
 }
 
 /// Half the width (m) of the band a sole sweeps when its ankle moves along `(dx, dy)` while its
@@ -309,20 +315,164 @@ pub fn swept_half_width(params: &FootstepParams, dx: f64, dy: f64, yaw_from: f64
     (across(yaw_from).max(across(yaw_to)) + diag * turn / 2.0).min(diag)
 }
 
-/// [`swing_clearance`] for a sole that also turns: the corridor is the band the sole sweeps
-/// (see [`swept_half_width`]), `from` and `to` are `(x, y, yaw)`.
+/// [`swing_clearance`] for the whole sole of `foot` as the gait swings it: the ankle straight from
+/// `from` to `to` (`(x, y, yaw)`), the heading turning the short way in step with it. Two parts:
+/// the band the sole sweeps across the ankle's path (see [`swept_half_width`]), and what it
+/// sweeps beyond the band's ends outside both end soles (see [`swept_ends_clearance`]): a corner
+/// at an intermediate heading, or of a sole at an angle to its path.
 pub fn swing_clearance_swept(
     terrain: &Terrain,
     params: &FootstepParams,
+    foot: Foot,
     from: (f64, f64, f64),
     to: (f64, f64, f64),
     z_top: i16,
 ) -> Result<i16, Reject> {
     let half = swept_half_width(params, to.0 - from.0, to.1 - from.1, from.2, to.2);
-    corridor_clearance(terrain, params, (from.0, from.1), (to.0, to.1), half, z_top)
+    let (high, cover) = corridor_clearance(terrain, params, (from.0, from.1), (to.0, to.1), half, z_top)?;
+    Ok(high.max(swept_ends_clearance(terrain, params, foot, from, to, z_top, cover)?))
 }
 
-/// The corridor check behind both: cells within `half` of the ankle path.
+/// The parts of the swing's sweep beyond the band's ends. The sole is placed at `n + 1` poses
+/// along the swing, ankle and heading interpolated together, each grown by half the largest move
+/// of any sole point between two samples (at most half a cell): the union of the grown soles
+/// holds the whole sweep. Of each, only the part beyond the band's ends is scanned, and none that
+/// lies in an end sole's clearance margin (checked with the foothold, no higher than `z_top` plus
+/// the tolerance). `cover`: every cell within this distance of the ankle path is known to be
+/// clear (the band's terrain windows); then nothing is scanned.
+fn swept_ends_clearance(
+    terrain: &Terrain,
+    params: &FootstepParams,
+    foot: Foot,
+    from: (f64, f64, f64),
+    to: (f64, f64, f64),
+    z_top: i16,
+    cover: f64,
+) -> Result<i16, Reject> {
+    let map = terrain.map;
+    let res = map.resolution;
+    let (dx, dy) = (to.0 - from.0, to.1 - from.1);
+    let len = dx.hypot(dy);
+    let (ux, uy) = if len > 1e-12 { (dx / len, dy / len) } else { (1.0, 0.0) };
+    // The band's allowance along the path, as in `corridor_clearance`.
+    let band_grow = 0.5 * res * (ux.abs() + uy.abs()) + 1e-9;
+    // The turn the short way, as the gait makes it.
+    let turn = crate::gait::timeline::unwrap_near(from.2, to.2) - from.2;
+    let travel = len + params.sole_radius() * turn.abs();
+    let n = (travel / res).ceil().max(1.0) as usize;
+    let grow = travel / (2.0 * n as f64);
+    let r = params.sole_rect(foot);
+    // How far from its ankle a grown sample sole holds cell centres.
+    let cell = 0.5 * res * std::f64::consts::SQRT_2;
+    let reach = (r[0].abs().max(r[1]) + grow + cell).hypot(r[2].abs().max(r[3]) + grow + cell);
+    if reach <= cover {
+        return Ok(z_top);
+    }
+    let window_reach = (terrain.window as f64 - 1.0) * res;
+    let m = params.clearance;
+    let in_margin = |h: (f64, f64, f64), p: &[f64; 2]| {
+        let (s, c) = h.2.sin_cos();
+        let g = m + 0.5 * res * (c.abs() + s.abs());
+        let (lx, ly) = (c * (p[0] - h.0) + s * (p[1] - h.1), -s * (p[0] - h.0) + c * (p[1] - h.1));
+        lx >= r[0] - g && lx <= r[1] + g && ly >= r[2] - g && ly <= r[3] + g
+    };
+    let along = |p: [f64; 2]| (p[0] - from.0) * ux + (p[1] - from.1) * uy;
+    let mut scan = Highest { z_top, tol: terrain.tol_mm, over: params.step_over_height, best: None };
+    for k in 0..=n {
+        let u = k as f64 / n as f64;
+        let (x, y, yaw) = (from.0 + u * dx, from.1 + u * dy, from.2 + u * turn);
+        let (s, c) = yaw.sin_cos();
+        let e = grow + 0.5 * res * (c.abs() + s.abs()) + 1e-9;
+        let quad = SoleRect { x, y, yaw, rect: [r[0] - e, r[1] + e, r[2] - e, r[3] + e] }.corners();
+        let t = quad.map(along);
+        let lo = t.iter().cloned().fold(f64::INFINITY, f64::min);
+        let hi = t.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+        if lo >= -band_grow && hi <= len + band_grow {
+            continue;
+        }
+        if reach <= window_reach && terrain.window_high(x, y) <= z_top.saturating_add(terrain.tol_mm) {
+            continue;
+        }
+        // The part before the band's start, then the part after its end.
+        for (out, keep) in [(lo < -band_grow, -1.0), (hi > len + band_grow, 1.0)] {
+            if !out {
+                continue;
+            }
+            let end = if keep > 0.0 { len + band_grow } else { -band_grow };
+            let (poly, m) = clip_quad(&quad, |p| keep * (along(p) - end));
+            let poly = &poly[..m];
+            if m < 3 || [from, to].into_iter().any(|h| poly.iter().all(|p| in_margin(h, p))) {
+                continue;
+            }
+            for_cells_in_polygon(map, poly, |ix, iy| scan.visit(map, ix, iy));
+            scan.result()?;
+        }
+    }
+    scan.result()
+}
+
+/// The part of the convex quadrilateral `quad` where the affine `side(p) ≥ 0`: a convex
+/// polygon of at most five vertices (`m` of the array).
+fn clip_quad(quad: &[[f64; 2]; 4], side: impl Fn([f64; 2]) -> f64) -> ([[f64; 2]; 6], usize) {
+    let mut out = [[0.0; 2]; 6];
+    let mut m = 0;
+    for e in 0..4 {
+        let (p, q) = (quad[e], quad[(e + 1) % 4]);
+        let (sp, sq) = (side(p), side(q));
+        if sp >= 0.0 && m < 6 {
+            out[m] = p;
+            m += 1;
+        }
+        if (sp >= 0.0) != (sq >= 0.0) && m < 6 {
+            let t = sp / (sp - sq);
+            out[m] = [p[0] + t * (q[0] - p[0]), p[1] + t * (q[1] - p[1])];
+            m += 1;
+        }
+    }
+    (out, m)
+}
+
+/// The highest cell a scan visits, or the first one (in visiting order) the swing cannot clear
+/// (`step_over_height` above `z_top`, mm): the scan stops there. Unknown cells are walls.
+struct Highest {
+    z_top: i16,
+    tol: i16,
+    over: f64,
+    best: Option<(i16, f64, f64)>,
+}
+
+impl Highest {
+    fn blocks(&self, h: i16) -> bool {
+        let above = h as i32 - self.z_top as i32;
+        above > self.tol as i32 && above as f64 / 1000.0 > self.over + 1e-9
+    }
+
+    /// Visit cell `(ix, iy)`: `false` if the swing cannot clear it.
+    fn visit(&mut self, map: &crate::world::GridMap, ix: usize, iy: usize) -> bool {
+        let i = iy * map.nx + ix;
+        let h = if map.kind[i] == CellKind::Unknown { WALL_MM } else { map.height_mm[i] };
+        if self.best.is_none_or(|(b, _, _)| h > b) {
+            let (cx, cy) = map.cell_center(ix, iy);
+            self.best = Some((h, cx, cy));
+        }
+        !self.blocks(h)
+    }
+
+    /// The highest surface (no lower than `z_top`), or the blocking cell.
+    fn result(&self) -> Result<i16, Reject> {
+        match self.best {
+            Some((h, x, y)) if self.blocks(h) => {
+                Err(Reject::SwingBlocked { x, y, above: (h as i32 - self.z_top as i32) as f64 / 1000.0 })
+            }
+            Some((h, _, _)) => Ok(h.max(self.z_top)),
+            None => Ok(self.z_top),
+        }
+    }
+}
+
+/// The corridor check behind both: cells within `half` of the ankle path, between the lines
+/// across its ends. Also returns how far around the path everything was found clear by the
+/// terrain windows (0 when the cells were scanned).
 fn corridor_clearance(
     terrain: &Terrain,
     params: &FootstepParams,
@@ -330,10 +480,10 @@ fn corridor_clearance(
     to: (f64, f64),
     half: f64,
     z_top: i16,
-) -> Result<i16, Reject> {
+) -> Result<(i16, f64), Reject> {
     let map = terrain.map;
     if !map.bounded {
-        return Ok(z_top);
+        return Ok((z_top, f64::INFINITY));
     }
     let tol = terrain.tol_mm;
     let (dx, dy) = (to.0 - from.0, to.1 - from.1);
@@ -368,7 +518,9 @@ fn corridor_clearance(
             high = high.max(w);
         }
         if fast {
-            return Ok(high);
+            // Every point of the path is within half a sample spacing of a window's centre.
+            let k = if narrow { terrain.swing_window } else { terrain.window };
+            return Ok((high, (k as f64 - 1.0) * res - 0.5 * len / n as f64));
         }
     }
     // Exact: cells whose centres lie in the corridor grown by the cell half-extent.
@@ -379,34 +531,16 @@ fn corridor_clearance(
         [to.0 + ux * a - uy * w, to.1 + uy * a + ux * w],
         [from.0 - ux * a - uy * w, from.1 - uy * a + ux * w],
     ];
-    // The highest cell, or the first one (in row order) the swing cannot clear: the scan stops
-    // there.
-    let blocks = |h: i16| {
-        let above = h as i32 - z_top as i32;
-        above > tol as i32 && above as f64 / 1000.0 > params.step_over_height + 1e-9
-    };
-    let mut best: Option<(i16, f64, f64)> = None;
-    for_cells_in_quad(map, &quad, |ix, iy| {
-        let i = iy * map.nx + ix;
-        let h = if map.kind[i] == CellKind::Unknown { WALL_MM } else { map.height_mm[i] };
-        if best.is_none_or(|(b, _, _)| h > b) {
-            let (cx, cy) = map.cell_center(ix, iy);
-            best = Some((h, cx, cy));
-        }
-        !blocks(h)
-    });
-    let (h, x, y) = best.unwrap_or((z_top, from.0, from.1));
-    if blocks(h) {
-        return Err(Reject::SwingBlocked { x, y, above: (h as i32 - z_top as i32) as f64 / 1000.0 });
-    }
-    Ok(h.max(z_top))
+    let mut scan = Highest { z_top, tol, over: params.step_over_height, best: None };
+    for_cells_in_quad(map, &quad, |ix, iy| scan.visit(map, ix, iy));
+    Ok((scan.result()?, 0.0))
 }
 
-/// The x-interval where the horizontal line `y = cy` crosses a convex quadrilateral, if it does.
-fn row_span(quad: &[[f64; 2]; 4], cy: f64) -> Option<(f64, f64)> {
+/// The x-interval where the horizontal line `y = cy` crosses a convex polygon, if it does.
+fn row_span(poly: &[[f64; 2]], cy: f64) -> Option<(f64, f64)> {
     let (mut xa, mut xb) = (f64::INFINITY, f64::NEG_INFINITY);
-    for e in 0..4 {
-        let (p, q) = (quad[e], quad[(e + 1) % 4]);
+    for e in 0..poly.len() {
+        let (p, q) = (poly[e], poly[(e + 1) % poly.len()]);
         if (p[1] <= cy && q[1] >= cy) || (q[1] <= cy && p[1] >= cy) {
             if (q[1] - p[1]).abs() < 1e-15 {
                 xa = xa.min(p[0].min(q[0]));

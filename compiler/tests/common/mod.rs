@@ -121,21 +121,22 @@ pub fn sole_distance(p: &FootstepParams, a: &Foothold, b: &Foothold) -> f64 {
 
 /// Highest terrain (mm, unknown = huge) under the sole as it swings from `a` to `b`: the ankle
 /// moves straight and the heading turns linearly the short way (as the gait swings it); the
-/// sole rectangle is sampled every `SAMPLE` along the path and over its area. The endpoint
+/// foot's sole rectangle is sampled every `SWEEP` along the path and over its area. The endpoint
 /// soles themselves are the footholds (checked apart), so only the swept band between them is
 /// looked at: the samples leave out the parts of the endpoint rectangles.
 pub fn corridor_high(map: &GridMap, p: &FootstepParams, a: &Foothold, b: &Foothold) -> i32 {
     let (dx, dy) = (b.x - a.x, b.y - a.y);
     let len = dx.hypot(dy);
     let turn = (b.yaw - a.yaw + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
+    let r = rect(p, a.foot);
     let (la, lb) = (p.sole_heel.max(p.sole_toe), p.sole_inner.max(p.sole_outer));
     let mut high = i32::MIN;
     let n = ((len + turn.abs() * la.hypot(lb)) / SWEEP).ceil().max(1.0) as usize;
-    let (mx, my) = ((2.0 * la / SWEEP).ceil() as usize, (2.0 * lb / SWEEP).ceil() as usize);
+    let (mx, my) = (((r[1] - r[0]) / SWEEP).ceil() as usize, ((r[3] - r[2]) / SWEEP).ceil() as usize);
     let inside = |f: &Foothold, x: f64, y: f64| {
         let (s, c) = f.yaw.sin_cos();
         let (lx, ly) = (c * (x - f.x) + s * (y - f.y), -s * (x - f.x) + c * (y - f.y));
-        lx.abs() <= la + SWEEP && ly.abs() <= lb + SWEEP
+        lx >= r[0] - SWEEP && lx <= r[1] + SWEEP && ly >= r[2] - SWEEP && ly <= r[3] + SWEEP
     };
     for i in 0..=n {
         let t = i as f64 / n as f64;
@@ -143,7 +144,8 @@ pub fn corridor_high(map: &GridMap, p: &FootstepParams, a: &Foothold, b: &Footho
         let (s, c) = yaw.sin_cos();
         for jx in 0..=mx {
             for jy in 0..=my {
-                let (ox, oy) = (-la + 2.0 * la * jx as f64 / mx as f64, -lb + 2.0 * lb * jy as f64 / my as f64);
+                let (ox, oy) =
+                    (r[0] + (r[1] - r[0]) * jx as f64 / mx as f64, r[2] + (r[3] - r[2]) * jy as f64 / my as f64);
                 let (x, y) = (ax + c * ox - s * oy, ay + s * ox + c * oy);
                 if inside(a, x, y) || inside(b, x, y) {
                     continue;
