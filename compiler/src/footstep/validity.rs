@@ -333,12 +333,13 @@ pub fn swing_clearance_swept(
     Ok(high.max(swept_ends_clearance(terrain, params, foot, from, to, z_top, cover)?))
 }
 
-/// The parts of the swing's sweep beyond the band's ends. The sole is placed at `n + 1` poses
-/// along the swing, ankle and heading interpolated together, each grown by half the largest move
-/// of any sole point between two samples (at most half a cell): the union of the grown soles
-/// holds the whole sweep. Of each, only the part beyond the band's ends is scanned, and none that
-/// lies in an end sole's clearance margin (checked with the foothold, no higher than `z_top` plus
-/// the tolerance). `cover`: every cell within this distance of the ankle path is known to be
+/// The parts of the swing's sweep beyond the band's ends. A turning sole is placed at `n + 1`
+/// poses along the swing, ankle and heading interpolated together, each grown by half the largest
+/// move of any sole point between two samples (at most half a cell): the union of the grown soles
+/// holds the whole sweep. A straight one sweeps exactly the end soles and a parallelogram. Only
+/// the parts beyond the band's ends are scanned, and none that lies in an end sole's clearance
+/// margin (checked with the foothold, no higher than `z_top` plus the tolerance) or in a clear
+/// terrain window. `cover`: every cell within this distance of the ankle path is known to be
 /// clear (the band's terrain windows); then nothing is scanned.
 fn swept_ends_clearance(
     terrain: &Terrain,
@@ -370,14 +371,63 @@ fn swept_ends_clearance(
     }
     let window_reach = (terrain.window as f64 - 1.0) * res;
     let m = params.clearance;
-    let in_margin = |h: (f64, f64, f64), p: &[f64; 2]| {
+    // The end soles' clearance margins (grown by the cell's half-extent, as the foothold check).
+    let ends = [from, to].map(|h| {
         let (s, c) = h.2.sin_cos();
-        let g = m + 0.5 * res * (c.abs() + s.abs());
-        let (lx, ly) = (c * (p[0] - h.0) + s * (p[1] - h.1), -s * (p[0] - h.0) + c * (p[1] - h.1));
-        lx >= r[0] - g && lx <= r[1] + g && ly >= r[2] - g && ly <= r[3] + g
+        (h.0, h.1, s, c, m + 0.5 * res * (c.abs() + s.abs()))
+    });
+    let in_margins = |poly: &[[f64; 2]]| {
+        ends.iter().any(|&(x, y, s, c, g)| {
+            poly.iter().all(|p| {
+                let (lx, ly) = (c * (p[0] - x) + s * (p[1] - y), -s * (p[0] - x) + c * (p[1] - y));
+                lx >= r[0] - g && lx <= r[1] + g && ly >= r[2] - g && ly <= r[3] + g
+            })
+        })
     };
     let along = |p: [f64; 2]| (p[0] - from.0) * ux + (p[1] - from.1) * uy;
     let mut scan = Highest { z_top, tol: terrain.tol_mm, over: params.step_over_height, best: None };
+    let clear_window = |h: (f64, f64, f64), poly: &[[f64; 2]]| {
+        poly.iter().all(|p| (p[0] - h.0).powi(2) + (p[1] - h.1).powi(2) <= window_reach * window_reach)
+            && terrain.window_high(h.0, h.1) <= z_top.saturating_add(terrain.tol_mm)
+    };
+    if turn.abs() < 1e-12 {
+        if len < 1e-9 {
+            return Ok(z_top);
+        }
+        // A straight swing sweeps the end soles and, between them, the parallelogram its two
+        // corners furthest either side of the path trace (the sole grown by the cell's
+        // half-extent, for the cells it touches): only that reaches beyond the band's ends.
+        let (_, _, s, c, g) = ends[0];
+        let e = g - m + 1e-9;
+        let q = [[r[0] - e, r[2] - e], [r[1] + e, r[2] - e], [r[1] + e, r[3] + e], [r[0] - e, r[3] + e]]
+            .map(|[lx, ly]| [c * lx - s * ly, s * lx + c * ly]);
+        let side = |p: &[f64; 2]| p[1] * ux - p[0] * uy;
+        let (mut lo, mut hi) = (q[0], q[0]);
+        for p in &q[1..] {
+            if side(p) < side(&lo) {
+                lo = *p;
+            }
+            if side(p) > side(&hi) {
+                hi = *p;
+            }
+        }
+        let quad = [
+            [from.0 + lo[0], from.1 + lo[1]],
+            [to.0 + lo[0], to.1 + lo[1]],
+            [to.0 + hi[0], to.1 + hi[1]],
+            [from.0 + hi[0], from.1 + hi[1]],
+        ];
+        for (keep, end, h) in [(-1.0, -band_grow, from), (1.0, len + band_grow, to)] {
+            let (poly, m) = clip_quad(&quad, |p| keep * (along(p) - end));
+            let poly = &poly[..m];
+            if m < 3 || in_margins(poly) || clear_window(h, poly) {
+                continue;
+            }
+            for_cells_in_polygon(map, poly, |ix, iy| scan.visit(map, ix, iy));
+            scan.result()?;
+        }
+        return scan.result();
+    }
     for k in 0..=n {
         let u = k as f64 / n as f64;
         let (x, y, yaw) = (from.0 + u * dx, from.1 + u * dy, from.2 + u * turn);
@@ -401,7 +451,7 @@ fn swept_ends_clearance(
             let end = if keep > 0.0 { len + band_grow } else { -band_grow };
             let (poly, m) = clip_quad(&quad, |p| keep * (along(p) - end));
             let poly = &poly[..m];
-            if m < 3 || [from, to].into_iter().any(|h| poly.iter().all(|p| in_margin(h, p))) {
+            if m < 3 || in_margins(poly) {
                 continue;
             }
             for_cells_in_polygon(map, poly, |ix, iy| scan.visit(map, ix, iy));
