@@ -21,8 +21,8 @@
 //! from where it lands. Headings must lie on the goal's bins (the goal heading minus the start
 //! heading a multiple of the bin), else the table has nothing to say.
 //!
-//! Cost: `2 · bins · (2·RADIUS/CELL)²` cells, each popped once with every placement and the
-//! few cells its predecessor box overlaps.
+//! Cost: `bins · (2·RADIUS/CELL)²` cells (right supports; left ones are their mirror images),
+//! each popped once with every placement and the few cells its predecessor box overlaps.
 
 use super::model::TransitionModel;
 use super::params::{PlanOptions, StepCosts};
