@@ -9,7 +9,9 @@
 //! Costs are integers: `step + |N − G|` (mm of swing) `+ turn · |Δheading bins| + height · |Δz|
 //! (cm) + near-obstacle penalty`. The heuristic bounds each foot's remaining swing length by the
 //! goal distance ([`super::heuristic`]), the number of steps by those distances over the longest
-//! swing and by the heading error over the largest turn, so it never over-estimates.
+//! swing and by the heading error over the largest turn, and from ARA*'s second round the step
+//! and turn costs also by the free-space approach table ([`super::approach`]), so it never
+//! over-estimates.
 //!
 //! The goal region: the last step is the feet-together placement, with the stance midpoint
 //! within `goal_tolerance` of the goal and the heading within `goal_yaw_tolerance`: the plan
