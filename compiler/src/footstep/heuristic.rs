@@ -166,11 +166,13 @@ impl DistanceToGoal {
             }
         }
         let mut passable = vec![false; nx * ny];
+        // Row by row and coarse column by coarse column: no division per fine cell (it was
+        // half of this function's time on a 5 m map at 1 cm).
         for iy in 0..fny {
-            for ix in 0..fnx {
-                if !blocked[iy * fnx + ix] {
-                    passable[(iy / factor) * nx + ix / factor] = true;
-                }
+            let row = &blocked[iy * fnx..(iy + 1) * fnx];
+            let coarse = &mut passable[(iy / factor) * nx..(iy / factor + 1) * nx];
+            for (c, chunk) in coarse.iter_mut().zip(row.chunks(factor)) {
+                *c |= chunk.iter().any(|b| !b);
             }
         }
         if let Some((points, radius)) = corridor {
