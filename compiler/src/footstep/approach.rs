@@ -26,6 +26,7 @@
 
 use super::model::TransitionModel;
 use super::params::{PlanOptions, StepCosts};
+use super::search::wrap;
 
 /// Half-size of the square the table covers around the goal (m).
 pub const RADIUS: f64 = 1.2;
@@ -75,23 +76,7 @@ impl ApproachTable {
         };
         let reach = model.max_reach() + slack;
         // Distance from the goal to the nearest point of a box.
-        let far = |x0: f64, y0: f64, x1: f64, y1: f64| {
-            let dx = if x0 > 0.0 {
-                x0
-            } else if x1 < 0.0 {
-                -x1
-            } else {
-                0.0
-            };
-            let dy = if y0 > 0.0 {
-                y0
-            } else if y1 < 0.0 {
-                -y1
-            } else {
-                0.0
-            };
-            dx.hypot(dy)
-        };
+        let far = |x0: f64, y0: f64, x1: f64, y1: f64| x0.max(-x1).max(0.0).hypot(y0.max(-y1).max(0.0));
         let finish = model.nominal_width / 2.0 + tolerance + slack;
         for k in 0..bins {
             let heading_ok = wrap(k as f64 * bin).abs() <= yaw_tolerance + 1e-9;
@@ -252,8 +237,4 @@ impl Buckets {
 
 fn gcd(a: u32, b: u32) -> u32 {
     if b == 0 { a } else { gcd(b, a % b) }
-}
-
-fn wrap(a: f64) -> f64 {
-    super::search::wrap(a)
 }

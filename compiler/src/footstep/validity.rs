@@ -353,10 +353,7 @@ fn swept_ends_clearance(
     let map = terrain.map;
     let res = map.resolution;
     let (dx, dy) = (to.0 - from.0, to.1 - from.1);
-    let len = dx.hypot(dy);
-    let (ux, uy) = if len > 1e-12 { (dx / len, dy / len) } else { (1.0, 0.0) };
-    // The band's allowance along the path, as in `corridor_clearance`.
-    let band_grow = 0.5 * res * (ux.abs() + uy.abs()) + 1e-9;
+    let Path { len, ux, uy, grow: band_grow } = Path::new((from.0, from.1), (to.0, to.1), res);
     // The turn the short way, as the gait makes it.
     let turn = crate::gait::timeline::unwrap_near(from.2, to.2) - from.2;
     let travel = len + params.sole_radius() * turn.abs();
@@ -520,6 +517,24 @@ impl Highest {
     }
 }
 
+/// An ankle path's length, unit direction (x for a swing in place) and the allowance of a cell's
+/// half-extent along it (`res` the cell size), shared by the band and the checks beyond its ends.
+struct Path {
+    len: f64,
+    ux: f64,
+    uy: f64,
+    grow: f64,
+}
+
+impl Path {
+    fn new(from: (f64, f64), to: (f64, f64), res: f64) -> Path {
+        let (dx, dy) = (to.0 - from.0, to.1 - from.1);
+        let len = (dx * dx + dy * dy).sqrt();
+        let (ux, uy) = if len > 1e-12 { (dx / len, dy / len) } else { (1.0, 0.0) };
+        Path { len, ux, uy, grow: 0.5 * res * (ux.abs() + uy.abs()) + 1e-9 }
+    }
+}
+
 /// The corridor check behind both: cells within `half` of the ankle path, between the lines
 /// across its ends. Also returns how far around the path everything was found clear by the
 /// terrain windows (0 when the cells were scanned).
@@ -537,10 +552,8 @@ fn corridor_clearance(
     }
     let tol = terrain.tol_mm;
     let (dx, dy) = (to.0 - from.0, to.1 - from.1);
-    let len = (dx * dx + dy * dy).sqrt();
     let res = map.resolution;
-    let (ux, uy) = if len > 1e-12 { (dx / len, dy / len) } else { (1.0, 0.0) };
-    let grow = 0.5 * res * (ux.abs() + uy.abs()) + 1e-9;
+    let Path { len, ux, uy, grow } = Path::new(from, to, res);
     // Fast path: the terrain windows along the path (every cell, so each corridor cell centre
     // lies within a window) are no higher than the endpoints. A window of half-size `k` cells
     // around a sample holds every cell centre within `(k − 1)·res` of the path, so the swing
