@@ -5,8 +5,9 @@
 mod common;
 mod robot_common;
 
+use common::Posts;
 use compiler::footstep::lower::swing_radius;
-use compiler::footstep::scenarios::{default_gait, map_decl, mission};
+use compiler::footstep::scenarios::{default_gait, map_decl};
 use compiler::footstep::validity::{Reject, check_radius, foothold_height, swing_clearance_swept};
 use compiler::footstep::{FootstepParams, PlanOptions, plan_mission_detailed};
 use compiler::gait::timeline::{Contact, Timeline, build};
@@ -16,7 +17,7 @@ use compiler::robot::Model;
 use compiler::verify::{PENETRATION_TOLERANCE, sole_corners};
 use compiler::world::GridMap;
 use compiler::world::terrain::Terrain;
-use language::ir::{Feature, FeatureKind, Foot, Motion, Pose2};
+use language::ir::{Feature, FeatureKind, Foot};
 use robot_common::Rng;
 
 /// A 0.5 m post `[x0, x1] × [y0, y1]` on a 2 m × 2 m floor at 5 mm.
@@ -274,27 +275,9 @@ fn the_gait_never_swings_a_sole_over_a_post() {
     let mut rng = Rng(0x7075_7473);
     let (mut accepted, mut refused, mut swings) = (0, 0, 0);
     for case in 0..150 {
-        let posts: Vec<Feature> = (0..5)
-            .map(|_| Feature {
-                kind: FeatureKind::Box {
-                    center: [rng.range(0.75, 1.25), rng.range(0.75, 1.25)],
-                    size: [rng.range(0.01, 0.04), rng.range(0.01, 0.04)],
-                    yaw: rng.range(0.0, 1.5),
-                    height: 0.5,
-                },
-                span: Default::default(),
-            })
-            .collect();
-        let motions: Vec<Motion> = (0..4)
-            .map(|_| match (rng.range(0.0, 4.0)) as u32 {
-                0 | 1 => Motion::Turn { angle: rng.range(-1.6, 1.6) },
-                2 => Motion::Sidestep { distance: rng.range(-0.15, 0.15) },
-                _ => Motion::Walk { distance: rng.range(-0.2, 0.3), direction: 0.0 },
-            })
-            .collect();
-        let decl = map_decl("posts", [2.0, 2.0], 0.005, posts);
-        let map = GridMap::from_decl(&decl, &|p| std::fs::read(p)).unwrap();
-        let m = mission(Some(decl), Pose2 { x: 1.0, y: 1.0, yaw: rng.range(-3.1, 3.1) }, motions);
+        let course =
+            Posts { count: 5, spread: 0.25, size: 0.04, yaw: Some(1.5), turns: 2, sidestep: 0.15, resolution: 0.005 };
+        let (m, map) = course.draw(&mut |lo, hi| rng.range(lo, hi));
         let out = plan_mission_detailed(&m, &map, &params, &PlanOptions::default());
         if out.diagnostics.iter().any(|d| d.code == "E0403") {
             continue; // a post under the start pose

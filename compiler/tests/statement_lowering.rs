@@ -5,6 +5,7 @@
 
 mod common;
 
+use common::Posts;
 use compiler::footstep::scenarios::{map_decl, mission};
 use compiler::footstep::*;
 use compiler::plan::{Action, Foothold};
@@ -124,27 +125,8 @@ fn steps_among_posts_never_sweep_a_sole_through_one() {
     let mut rng = Rng(0x5eed);
     let (mut accepted, mut rejected) = (0, 0);
     for case in 0..150 {
-        let posts: Vec<Feature> = (0..4)
-            .map(|_| Feature {
-                kind: FeatureKind::Box {
-                    center: [rng.range(0.7, 1.3), rng.range(0.7, 1.3)],
-                    size: [rng.range(0.01, 0.03), rng.range(0.01, 0.03)],
-                    yaw: 0.0,
-                    height: 0.5,
-                },
-                span: Default::default(),
-            })
-            .collect();
-        let motions: Vec<Motion> = (0..4)
-            .map(|_| match (rng.range(0.0, 3.0)) as u32 {
-                0 => Motion::Turn { angle: rng.range(-1.6, 1.6) },
-                1 => Motion::Sidestep { distance: rng.range(-0.2, 0.2) },
-                _ => Motion::Walk { distance: rng.range(-0.2, 0.3), direction: 0.0 },
-            })
-            .collect();
-        let decl = map_decl("posts", [2.0, 2.0], 0.01, posts);
-        let map = GridMap::from_decl(&decl, &|p| std::fs::read(p)).unwrap();
-        let m = mission(Some(decl), Pose2 { x: 1.0, y: 1.0, yaw: rng.range(-3.1, 3.1) }, motions);
+        let course = Posts { count: 4, spread: 0.3, size: 0.03, yaw: None, turns: 1, sidestep: 0.2, resolution: 0.01 };
+        let (m, map) = course.draw(&mut |lo, hi| rng.range(lo, hi));
         let params = FootstepParams::default();
         let out = plan_mission_detailed(&m, &map, &params, &PlanOptions::default());
         if out.diagnostics.iter().any(|d| d.code == "E0403") {

@@ -4,10 +4,11 @@
 //! against the transition model's placements as written in the stdlib file.
 #![allow(dead_code)]
 
+use compiler::footstep::scenarios::{map_decl, mission};
 use compiler::footstep::{FootstepParams, TransitionModel};
 use compiler::plan::{Action, Foothold, MotionPlan};
 use compiler::world::{CellKind, GridMap};
-use language::ir::Foot;
+use language::ir::{Feature, FeatureKind, Foot, Mission, Motion, Pose2};
 
 const SAMPLE: f64 = 0.002;
 /// Sample spacing of the swept sole (m): under half the finest map cell.
@@ -219,4 +220,48 @@ pub fn check_plan(
         stance[i] = to;
     }
     Ok(stance)
+}
+
+/// A random course of thin posts (boxes 0.5 m high) around the middle of a 2 m × 2 m map, and
+/// four random turns, side steps and walks from the middle among them.
+pub struct Posts {
+    pub count: usize,
+    /// Post centres lie within this distance of the middle, along each axis (m).
+    pub spread: f64,
+    /// Largest post side (m; the smallest is 1 cm).
+    pub size: f64,
+    /// Largest post yaw (rad), `None` for posts square to the map (no draw).
+    pub yaw: Option<f64>,
+    /// How many times a turn is as likely as a side step or a walk.
+    pub turns: u32,
+    /// Largest side step (m).
+    pub sidestep: f64,
+    pub resolution: f64,
+}
+
+impl Posts {
+    /// The mission and its map, drawing from `range(lo, hi)` (uniform in `[lo, hi)`).
+    pub fn draw(&self, range: &mut impl FnMut(f64, f64) -> f64) -> (Mission, GridMap) {
+        let posts: Vec<Feature> = (0..self.count)
+            .map(|_| Feature {
+                kind: FeatureKind::Box {
+                    center: [range(1.0 - self.spread, 1.0 + self.spread), range(1.0 - self.spread, 1.0 + self.spread)],
+                    size: [range(0.01, self.size), range(0.01, self.size)],
+                    yaw: self.yaw.map_or(0.0, |y| range(0.0, y)),
+                    height: 0.5,
+                },
+                span: Default::default(),
+            })
+            .collect();
+        let motions: Vec<Motion> = (0..4)
+            .map(|_| match range(0.0, (self.turns + 2) as f64) as u32 {
+                t if t < self.turns => Motion::Turn { angle: range(-1.6, 1.6) },
+                t if t == self.turns => Motion::Sidestep { distance: range(-self.sidestep, self.sidestep) },
+                _ => Motion::Walk { distance: range(-0.2, 0.3), direction: 0.0 },
+            })
+            .collect();
+        let decl = map_decl("posts", [2.0, 2.0], self.resolution, posts);
+        let map = GridMap::from_decl(&decl, &|p| std::fs::read(p)).unwrap();
+        (mission(Some(decl), Pose2 { x: 1.0, y: 1.0, yaw: range(-3.1, 3.1) }, motions), map)
+    }
 }
