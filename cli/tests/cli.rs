@@ -128,3 +128,31 @@ fn plot_writes_the_footstep_and_gait_figures() {
         assert!(svg.trim_end().ends_with("</svg>"), "{name} is cut short");
     }
 }
+
+#[test]
+fn check_report_names_each_navigate_with_its_bound_and_budget() {
+    let out = thbipc(&["check", "--report", "cli/tests/fixtures/short_navigate.walk"]);
+    assert_eq!(code(&out), 0);
+    let text = String::from_utf8_lossy(&out.stdout);
+    let line = text.lines().find(|l| l.trim_start().starts_with("navigate ")).expect("a navigate line");
+    assert!(line.contains("short_navigate.walk:11:3: A*"), "{line}");
+    let number = |after: &str| -> f64 {
+        let i = line.find(after).unwrap_or_else(|| panic!("{after} missing from {line}"));
+        line[i + after.len()..].split(|c: char| !(c.is_ascii_digit() || c == '.')).next().unwrap().parse().unwrap()
+    };
+    let field = |before: &str| -> f64 {
+        let i = line.find(before).unwrap_or_else(|| panic!("{before} missing from {line}"));
+        line[..i].trim_end().rsplit(' ').next().unwrap().parse().unwrap()
+    };
+    let (eps, expansions, steps, cost) = (number("ε ≤ "), field(" expansions"), field(" steps"), number("cost "));
+    assert!(eps >= 1.0, "{line}");
+    // The deterministic budget of a 50 ms deadline bounds the expansions.
+    let budget = match compiler::footstep::PlanOptions::default().budget {
+        compiler::footstep::Budget::Expansions { rate, .. } => 0.05 * rate,
+        compiler::footstep::Budget::WallClock => f64::INFINITY,
+    };
+    assert!(expansions >= 1.0 && expansions <= budget.ceil(), "{line}");
+    // 1.3 m in steps no longer than the model's longest stride, each paying the step cost.
+    let step_cost = compiler::footstep::PlanOptions::default().costs.step as f64;
+    assert!(steps >= (1.3 / 0.45f64).ceil() && cost >= steps * step_cost, "{line}");
+}

@@ -79,7 +79,7 @@ pub fn check_missions(db: &language::SourceDb, program: &language::ir::Program, 
 }
 
 /// `check --report`: per statement, the minimum ZMP margin, peak torque and velocity ratios and
-/// the bus load.
+/// the bus load; per `navigate`, the planner, its ε bound, expansions, steps, cost and time.
 pub fn report_text(
     db: &language::SourceDb,
     mission: &language::ir::Mission,
@@ -123,6 +123,22 @@ pub fn report_text(
             r.peak_velocity_ratio * 100.0,
             r.bus_load * 100.0,
             text
+        );
+    }
+    // How each `navigate` was planned: the "ε bound, expansions and time".
+    for n in &c.plan.navigation {
+        let span = mission.statements.get(n.statement).map_or(mission.span, |st| st.span);
+        let (line, col) = db.line_col(span);
+        let eps = if n.epsilon.is_finite() { format!("ε ≤ {:.2}", n.epsilon) } else { "ε unbounded".into() };
+        let _ = writeln!(
+            s,
+            "  navigate {}:{line}:{col}: {}, {eps}, {} expansions, {} steps, cost {:.0}, {:.0} ms",
+            db.file(span.file).name,
+            n.planner,
+            n.expansions,
+            n.steps,
+            n.cost,
+            n.seconds * 1000.0
         );
     }
     s
