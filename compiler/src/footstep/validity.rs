@@ -122,16 +122,15 @@ pub fn soles_too_close(a: &SoleRect, b: &SoleRect, gap: f64) -> bool {
     true
 }
 
-/// Visit every cell whose centre lies in the convex quadrilateral `quad` (counter-clockwise or
-/// clockwise), row by row: for each row of cell centres the quad's x-interval is computed from
-/// its edges, so only the cells inside are touched.
-pub fn for_cells_in_quad(map: &crate::world::GridMap, quad: &[[f64; 2]; 4], f: impl FnMut(usize, usize) -> bool) {
-    for_cells_in_polygon(map, quad, f)
-}
-
-/// [`for_cells_in_quad`] for any convex polygon (vertices in order); `f` returning `false` stops
-/// the scan.
-pub fn for_cells_in_polygon(map: &crate::world::GridMap, poly: &[[f64; 2]], mut f: impl FnMut(usize, usize) -> bool) {
+/// Visit the cells whose centres lie in the convex polygon `poly` (vertices in order, either
+/// way round, at most six), row by row: for each row of cell centres the polygon's x-interval is
+/// computed from its edges, and `f(iy, ix0, ix1)` gets the row's cells `ix0..=ix1` (never
+/// empty); `f` returning `false` stops the scan.
+pub fn for_rows_in_polygon(
+    map: &crate::world::GridMap,
+    poly: &[[f64; 2]],
+    mut f: impl FnMut(usize, usize, usize) -> bool,
+) {
     let res = map.resolution;
     let (mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY);
     for p in poly {
@@ -139,27 +138,40 @@ pub fn for_cells_in_polygon(map: &crate::world::GridMap, poly: &[[f64; 2]], mut 
         y1 = y1.max(p[1]);
     }
     let row = |y: f64| (y - map.origin[1]) / res - 0.5;
-    let iy0 = row(y0).ceil().max(0.0) as usize;
-    let iy1 = row(y1).floor();
-    if iy1 < 0.0 {
-        return;
-    }
-    let iy1 = (iy1 as usize).min(map.ny.saturating_sub(1));
+    let iy0 = ceil_index(row(y0));
+    let Some(iy1) = floor_index(row(y1), map.ny.saturating_sub(1)) else { return };
+    let edges = Edges::new(poly);
     for iy in iy0..=iy1 {
-        let cy = map.origin[1] + (iy as f64 + 0.5) * res;
-        let Some((xa, xb)) = row_span(poly, cy) else { continue };
+        let cy = map.origin[1] + (iy as i64 as f64 + 0.5) * res;
+        let Some((xa, xb)) = edges.span(cy) else { continue };
         let col = |x: f64| (x - map.origin[0]) / res - 0.5;
-        let ix0 = col(xa).ceil().max(0.0) as usize;
-        let ix1 = col(xb).floor();
-        if ix1 < 0.0 {
-            continue;
-        }
-        for ix in ix0..=(ix1 as usize).min(map.nx.saturating_sub(1)) {
-            if !f(ix, iy) {
-                return;
-            }
+        let ix0 = ceil_index(col(xa));
+        let Some(ix1) = floor_index(col(xb), map.nx.saturating_sub(1)) else { continue };
+        if ix0 <= ix1 && !f(iy, ix0, ix1) {
+            return;
         }
     }
+}
+
+/// `v.ceil().max(0.0) as usize` without the library call (no rounding instruction on the
+/// baseline x86-64 target): the same value for every `v`.
+#[inline]
+fn ceil_index(v: f64) -> usize {
+    if v > 0.0 && v < 4_503_599_627_370_496.0 {
+        // Below 2^52 the truncation is exact and one more than it is the ceiling of a fraction.
+        let t = v as i64;
+        (if (t as f64) < v { t + 1 } else { t }) as usize
+    } else {
+        v.ceil().max(0.0) as usize
+    }
+}
+
+/// `v.floor()` as an index no larger than `max` (below `2^63 − 1`), `None` if it is negative:
+/// the same as the library floor for every `v` (the truncation of a non-negative value is its
+/// floor, a saturated one is beyond `max` too, NaN gives 0 either way).
+#[inline]
+fn floor_index(v: f64, max: usize) -> Option<usize> {
+    if v < 0.0 { None } else { Some((v as i64 as usize).min(max)) }
 }
 
 /// Radius around the ankle point that holds every cell the exact check looks at, for sizing
@@ -213,22 +225,19 @@ pub fn foothold_height_exact(terrain: &Terrain, params: &FootstepParams, sole: &
     }
     let iy0 = ((y0 - map.origin[1]) / res).floor().max(0.0) as usize;
     let iy1 = (((y1 - map.origin[1]) / res).floor() as usize).min(map.ny - 1);
+    let edges = Edges::new(&corners);
     let (in_x, in_y) = (r[0] - grow, r[3] + grow);
     let (in_x0, in_y0) = (r[1] + grow, r[2] - grow);
     let (out_x0, out_x1, out_y0, out_y1) = (r[0] - m - grow, r[1] + m + grow, r[2] - m - grow, r[3] + m + grow);
     for iy in iy0..=iy1 {
-        let cy = map.origin[1] + (iy as f64 + 0.5) * res;
+        let cy = map.origin[1] + (iy as i64 as f64 + 0.5) * res;
         // The outer rectangle's x-interval on this row of cell centres: only those cells.
-        let Some((xa, xb)) = row_span(&corners, cy) else { continue };
-        let ix0 = ((xa - map.origin[0]) / res - 0.5).ceil().max(0.0) as usize;
-        let ix1 = ((xb - map.origin[0]) / res - 0.5).floor();
-        if ix1 < 0.0 {
-            continue;
-        }
-        let ix1 = (ix1 as usize).min(map.nx - 1);
+        let Some((xa, xb)) = edges.span(cy) else { continue };
+        let ix0 = ceil_index((xa - map.origin[0]) / res - 0.5);
+        let Some(ix1) = floor_index((xb - map.origin[0]) / res - 0.5, map.nx - 1) else { continue };
         let row = iy * map.nx;
         // Foot-frame coordinates of the first cell centre, then stepped along the row.
-        let (dx, dy) = (map.origin[0] + (ix0 as f64 + 0.5) * res - sole.x, cy - sole.y);
+        let (dx, dy) = (map.origin[0] + (ix0 as i64 as f64 + 0.5) * res - sole.x, cy - sole.y);
         let (mut lx, mut ly) = (c * dx + s * dy, -s * dx + c * dy);
         let (step_x, step_y) = (c * res, -s * res);
         for ix in ix0..=ix1 {
@@ -296,6 +305,11 @@ pub fn swing_clearance(
 /// `√(a² + b²)` times half the turn, and never exceeds `√(a² + b²)` (also the value for a swing
 /// in place). No trigonometry beyond the two headings' sines and cosines.
 pub fn swept_half_width(params: &FootstepParams, dx: f64, dy: f64, yaw_from: f64, yaw_to: f64) -> f64 {
+    band_half_width(params, dx, dy, (yaw_from, yaw_to), [yaw_from.sin_cos(), yaw_to.sin_cos()])
+}
+
+/// [`swept_half_width`] with the headings' sines and cosines (`(sin, cos)` of `yaws.0`, `yaws.1`).
+fn band_half_width(params: &FootstepParams, dx: f64, dy: f64, yaws: (f64, f64), sc: [(f64, f64); 2]) -> f64 {
     let a = params.sole_heel.max(params.sole_toe);
     let b = params.sole_inner.max(params.sole_outer);
     let diag = (a * a + b * b).sqrt();
@@ -304,15 +318,12 @@ pub fn swept_half_width(params: &FootstepParams, dx: f64, dy: f64, yaw_from: f64
         return diag;
     }
     let (ux, uy) = (dx / len, dy / len);
-    let across = |yaw: f64| {
-        let (s, c) = yaw.sin_cos();
-        a * (ux * s - uy * c).abs() + b * (ux * c + uy * s).abs()
-    };
-    let mut turn = (yaw_to - yaw_from).abs() % std::f64::consts::TAU;
+    let across = |(s, c): (f64, f64)| a * (ux * s - uy * c).abs() + b * (ux * c + uy * s).abs();
+    let mut turn = (yaws.1 - yaws.0).abs() % std::f64::consts::TAU;
     if turn > std::f64::consts::PI {
         turn = std::f64::consts::TAU - turn;
     }
-    (across(yaw_from).max(across(yaw_to)) + diag * turn / 2.0).min(diag)
+    (across(sc[0]).max(across(sc[1])) + diag * turn / 2.0).min(diag)
 }
 
 /// [`swing_clearance`] for the whole sole of `foot` as the gait swings it: the ankle straight from
@@ -328,9 +339,32 @@ pub fn swing_clearance_swept(
     to: (f64, f64, f64),
     z_top: i16,
 ) -> Result<i16, Reject> {
-    let half = swept_half_width(params, to.0 - from.0, to.1 - from.1, from.2, to.2);
+    // The end headings' sines and cosines serve the band's width and the checks beyond its ends.
+    let sc = [heading_sin_cos(from.2), heading_sin_cos(to.2)];
+    let half = band_half_width(params, to.0 - from.0, to.1 - from.1, (from.2, to.2), sc);
     let (high, cover) = corridor_clearance(terrain, params, (from.0, from.1), (to.0, to.1), half, z_top)?;
-    Ok(high.max(swept_ends_clearance(terrain, params, foot, from, to, z_top, cover)?))
+    Ok(high.max(swept_ends_clearance(terrain, params, foot, (from, to), sc, z_top, cover)?))
+}
+
+/// `yaw.sin_cos()`, remembered per thread by the angle's bits (so the very same values): the
+/// search's footholds take a few lattice headings, asked for again on every edge.
+fn heading_sin_cos(yaw: f64) -> (f64, f64) {
+    use std::cell::Cell;
+    // Entries `(bits, sin, cos)`; 0.0 (whose sine and cosine are exact) fills the empty ones.
+    thread_local! {
+        static MEMO: [Cell<(u64, f64, f64)>; 256] = const { [const { Cell::new((0, 0.0, 1.0)) }; 256] };
+    }
+    let bits = yaw.to_bits();
+    let slot = (bits.wrapping_mul(0x9e37_79b9_7f4a_7c15) >> 56) as usize;
+    MEMO.with(|memo| {
+        let (key, s, c) = memo[slot].get();
+        if key == bits {
+            return (s, c);
+        }
+        let (s, c) = yaw.sin_cos();
+        memo[slot].set((bits, s, c));
+        (s, c)
+    })
 }
 
 /// The parts of the swing's sweep beyond the band's ends. A turning sole is placed at `n + 1`
@@ -340,13 +374,13 @@ pub fn swing_clearance_swept(
 /// the parts beyond the band's ends are scanned, and none that lies in an end sole's clearance
 /// margin (checked with the foothold, no higher than `z_top` plus the tolerance) or in a clear
 /// terrain window. `cover`: every cell within this distance of the ankle path is known to be
-/// clear (the band's terrain windows); then nothing is scanned.
+/// clear (the band's terrain windows); then nothing is scanned. `sc`: the end headings' `(sin, cos)`.
 fn swept_ends_clearance(
     terrain: &Terrain,
     params: &FootstepParams,
     foot: Foot,
-    from: (f64, f64, f64),
-    to: (f64, f64, f64),
+    (from, to): ((f64, f64, f64), (f64, f64, f64)),
+    sc: [(f64, f64); 2],
     z_top: i16,
     cover: f64,
 ) -> Result<i16, Reject> {
@@ -369,10 +403,7 @@ fn swept_ends_clearance(
     let window_reach = (terrain.window as f64 - 1.0) * res;
     let m = params.clearance;
     // The end soles' clearance margins (grown by the cell's half-extent, as the foothold check).
-    let ends = [from, to].map(|h| {
-        let (s, c) = h.2.sin_cos();
-        (h.0, h.1, s, c, m + 0.5 * res * (c.abs() + s.abs()))
-    });
+    let ends = [(from, sc[0]), (to, sc[1])].map(|(h, (s, c))| (h.0, h.1, s, c, m + 0.5 * res * (c.abs() + s.abs())));
     let in_margins = |poly: &[[f64; 2]]| {
         ends.iter().any(|&(x, y, s, c, g)| {
             poly.iter().all(|p| {
@@ -382,7 +413,7 @@ fn swept_ends_clearance(
         })
     };
     let along = |p: [f64; 2]| (p[0] - from.0) * ux + (p[1] - from.1) * uy;
-    let mut scan = Highest { z_top, tol: terrain.tol_mm, over: params.step_over_height, best: None };
+    let mut scan = Highest::new(z_top, terrain.tol_mm, params.step_over_height);
     let clear_window = |h: (f64, f64, f64), poly: &[[f64; 2]]| {
         poly.iter().all(|p| (p[0] - h.0).powi(2) + (p[1] - h.1).powi(2) <= window_reach * window_reach)
             && terrain.window_high(h.0, h.1) <= z_top.saturating_add(terrain.tol_mm)
@@ -420,24 +451,32 @@ fn swept_ends_clearance(
             if m < 3 || in_margins(poly) || clear_window(h, poly) {
                 continue;
             }
-            for_cells_in_polygon(map, poly, |ix, iy| scan.visit(map, ix, iy));
+            for_rows_in_polygon(map, poly, |iy, ix0, ix1| scan.visit_row(map, iy, ix0, ix1));
             scan.result()?;
         }
         return scan.result();
     }
     for k in 0..=n {
-        let u = k as f64 / n as f64;
+        let u = k as i64 as f64 / n as i64 as f64;
         let (x, y, yaw) = (from.0 + u * dx, from.1 + u * dy, from.2 + u * turn);
-        let (s, c) = yaw.sin_cos();
+        // A clear window around the ankle holds the whole pose: no need for its heading.
+        if reach <= window_reach && terrain.window_high(x, y) <= z_top.saturating_add(terrain.tol_mm) {
+            continue;
+        }
+        let (s, c) = if yaw.to_bits() == from.2.to_bits() {
+            sc[0]
+        } else if yaw.to_bits() == to.2.to_bits() {
+            sc[1]
+        } else {
+            yaw.sin_cos()
+        };
         let e = grow + 0.5 * res * (c.abs() + s.abs()) + 1e-9;
-        let quad = SoleRect { x, y, yaw, rect: [r[0] - e, r[1] + e, r[2] - e, r[3] + e] }.corners();
+        let quad = [[r[0] - e, r[2] - e], [r[1] + e, r[2] - e], [r[1] + e, r[3] + e], [r[0] - e, r[3] + e]]
+            .map(|[lx, ly]| [x + c * lx - s * ly, y + s * lx + c * ly]);
         let t = quad.map(along);
         let lo = t.iter().cloned().fold(f64::INFINITY, f64::min);
         let hi = t.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
         if lo >= -band_grow && hi <= len + band_grow {
-            continue;
-        }
-        if reach <= window_reach && terrain.window_high(x, y) <= z_top.saturating_add(terrain.tol_mm) {
             continue;
         }
         // The part before the band's start, then the part after its end.
@@ -451,7 +490,7 @@ fn swept_ends_clearance(
             if m < 3 || in_margins(poly) {
                 continue;
             }
-            for_cells_in_polygon(map, poly, |ix, iy| scan.visit(map, ix, iy));
+            for_rows_in_polygon(map, poly, |iy, ix0, ix1| scan.visit_row(map, iy, ix0, ix1));
             scan.result()?;
         }
     }
@@ -480,39 +519,62 @@ fn clip_quad(quad: &[[f64; 2]; 4], side: impl Fn([f64; 2]) -> f64) -> ([[f64; 2]
 }
 
 /// The highest cell a scan visits, or the first one (in visiting order) the swing cannot clear
-/// (`step_over_height` above `z_top`, mm): the scan stops there. Unknown cells are walls.
+/// (`step_over_height` above `z_top`, mm): the scan stops there. Unknown cells are walls. Rows
+/// are taken whole: their highest cell decides, and only a blocking row is looked at cell by cell.
 struct Highest {
     z_top: i16,
-    tol: i16,
-    over: f64,
-    best: Option<(i16, f64, f64)>,
+    /// The highest surface (mm) the swing clears.
+    limit: i32,
+    /// The highest cell so far (`i16::MIN` before any).
+    high: i16,
+    /// The first blocking cell: its height and centre.
+    blocked: Option<(i16, f64, f64)>,
 }
 
 impl Highest {
-    fn blocks(&self, h: i16) -> bool {
-        let above = h as i32 - self.z_top as i32;
-        above > self.tol as i32 && above as f64 / 1000.0 > self.over + 1e-9
+    fn new(z_top: i16, tol: i16, over: f64) -> Highest {
+        // Whether a cell `above` mm over `z_top` blocks the swing: rises with `above`, so one
+        // threshold decides. Start where it cannot hold yet and step up to where it does.
+        let blocks = |above: i32| above > tol as i32 && above as f64 / 1000.0 > over + 1e-9;
+        let mut above = (tol as i32).max(((over + 1e-9) * 1000.0).floor().clamp(-70_000.0, 70_000.0) as i32 - 2);
+        while above <= 70_000 && !blocks(above) {
+            above += 1;
+        }
+        Highest { z_top, limit: z_top as i32 + above - 1, high: i16::MIN, blocked: None }
     }
 
-    /// Visit cell `(ix, iy)`: `false` if the swing cannot clear it.
-    fn visit(&mut self, map: &crate::world::GridMap, ix: usize, iy: usize) -> bool {
-        let i = iy * map.nx + ix;
-        let h = if map.kind[i] == CellKind::Unknown { WALL_MM } else { map.height_mm[i] };
-        if self.best.is_none_or(|(b, _, _)| h > b) {
-            let (cx, cy) = map.cell_center(ix, iy);
-            self.best = Some((h, cx, cy));
+    /// Visit the cells `ix0..=ix1` of row `iy`: `false` if the swing cannot clear one of them.
+    #[inline(always)]
+    fn visit_row(&mut self, map: &crate::world::GridMap, iy: usize, ix0: usize, ix1: usize) -> bool {
+        let (a, b) = (iy * map.nx + ix0, iy * map.nx + ix1 + 1);
+        let heights = &map.height_mm[a..b];
+        let kinds = &map.kind[a..b];
+        // An unknown cell is a wall, higher than any surface: the row's highest is the wall or
+        // the highest surface (one pass without an early exit, so it runs on whole vectors).
+        let (mut top, mut unknown) = (i16::MIN, false);
+        for (&h, &k) in heights.iter().zip(kinds) {
+            top = top.max(h);
+            unknown |= k == CellKind::Unknown;
         }
-        !self.blocks(h)
+        let top = if unknown { WALL_MM } else { top };
+        if top as i32 > self.limit {
+            let cell = |i: usize| if kinds[i] == CellKind::Unknown { WALL_MM } else { heights[i] };
+            let i = (0..heights.len()).find(|&i| cell(i) as i32 > self.limit).unwrap_or(0);
+            let (x, y) = map.cell_center(ix0 + i, iy);
+            self.blocked = Some((cell(i), x, y));
+            return false;
+        }
+        self.high = self.high.max(top);
+        true
     }
 
     /// The highest surface (no lower than `z_top`), or the blocking cell.
     fn result(&self) -> Result<i16, Reject> {
-        match self.best {
-            Some((h, x, y)) if self.blocks(h) => {
+        match self.blocked {
+            Some((h, x, y)) => {
                 Err(Reject::SwingBlocked { x, y, above: (h as i32 - self.z_top as i32) as f64 / 1000.0 })
             }
-            Some((h, _, _)) => Ok(h.max(self.z_top)),
-            None => Ok(self.z_top),
+            None => Ok(self.high.max(self.z_top)),
         }
     }
 }
@@ -571,7 +633,7 @@ fn corridor_clearance(
         let mut high = z_top;
         let mut fast = true;
         for i in 0..=n {
-            let t = i as f64 / n as f64;
+            let t = i as i64 as f64 / n as i64 as f64;
             let (x, y) = (from.0 + t * dx, from.1 + t * dy);
             let w = if narrow { terrain.swing_high(x, y) } else { terrain.window_high(x, y) };
             if w > z_top.saturating_add(tol) {
@@ -594,26 +656,55 @@ fn corridor_clearance(
         [to.0 + ux * a - uy * w, to.1 + uy * a + ux * w],
         [from.0 - ux * a - uy * w, from.1 - uy * a + ux * w],
     ];
-    let mut scan = Highest { z_top, tol, over: params.step_over_height, best: None };
-    for_cells_in_quad(map, &quad, |ix, iy| scan.visit(map, ix, iy));
+    let mut scan = Highest::new(z_top, tol, params.step_over_height);
+    for_rows_in_polygon(map, &quad, |iy, ix0, ix1| scan.visit_row(map, iy, ix0, ix1));
     Ok((scan.result()?, 0.0))
 }
 
-/// The x-interval where the horizontal line `y = cy` crosses a convex polygon, if it does.
-fn row_span(poly: &[[f64; 2]], cy: f64) -> Option<(f64, f64)> {
-    let (mut xa, mut xb) = (f64::INFINITY, f64::NEG_INFINITY);
-    for e in 0..poly.len() {
-        let (p, q) = (poly[e], poly[(e + 1) % poly.len()]);
-        if (p[1] <= cy && q[1] >= cy) || (q[1] <= cy && p[1] >= cy) {
-            if (q[1] - p[1]).abs() < 1e-15 {
-                xa = xa.min(p[0].min(q[0]));
-                xb = xb.max(p[0].max(q[0]));
+/// A convex polygon's edges (at most six), for the x-intervals where rows of cell centres cross
+/// it: per edge its y-range and what the crossing needs, worked out once for all rows.
+struct Edges {
+    /// `(y_lo, y_hi, p_x, p_y, q_x − p_x, q_y − p_y)`, or for a level edge `(y_lo, y_hi, x_lo, x_hi, ..)`.
+    e: [[f64; 6]; 6],
+    level: [bool; 6],
+    m: usize,
+}
+
+impl Edges {
+    fn new(poly: &[[f64; 2]]) -> Edges {
+        debug_assert!(poly.len() <= 6);
+        let (mut e, mut level) = ([[0.0; 6]; 6], [false; 6]);
+        let m = poly.len().min(6);
+        for k in 0..m {
+            let (p, q) = (poly[k], poly[(k + 1) % poly.len()]);
+            // Ordered so that a NaN fails both tests, as it fails the direct comparisons.
+            let (lo, hi) = if p[1] <= q[1] { (p[1], q[1]) } else { (q[1], p[1]) };
+            level[k] = (q[1] - p[1]).abs() < 1e-15;
+            e[k] = if level[k] {
+                [lo, hi, p[0].min(q[0]), p[0].max(q[0]), 0.0, 0.0]
             } else {
-                let x = p[0] + (cy - p[1]) / (q[1] - p[1]) * (q[0] - p[0]);
-                xa = xa.min(x);
-                xb = xb.max(x);
+                [lo, hi, p[0], p[1], q[0] - p[0], q[1] - p[1]]
+            };
+        }
+        Edges { e, level, m }
+    }
+
+    /// The x-interval where the horizontal line `y = cy` crosses the polygon, if it does.
+    #[inline]
+    fn span(&self, cy: f64) -> Option<(f64, f64)> {
+        let (mut xa, mut xb) = (f64::INFINITY, f64::NEG_INFINITY);
+        for (&[lo, hi, px, py, dx, dy], &level) in self.e[..self.m].iter().zip(&self.level) {
+            if lo <= cy && cy <= hi {
+                if level {
+                    xa = xa.min(px);
+                    xb = xb.max(py);
+                } else {
+                    let x = px + (cy - py) / dy * dx;
+                    xa = xa.min(x);
+                    xb = xb.max(x);
+                }
             }
         }
+        (xa <= xb).then_some((xa, xb))
     }
-    (xa <= xb).then_some((xa, xb))
 }

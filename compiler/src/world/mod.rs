@@ -126,7 +126,9 @@ impl GridMap {
         if fx < 0.0 || fy < 0.0 {
             return None;
         }
-        let (ix, iy) = (fx as usize, fy as usize);
+        // Through i64, the cheaper conversion: the same index for every non-negative value (and
+        // NaN: 0), or one as far beyond the map.
+        let (ix, iy) = (fx as i64 as usize, fy as i64 as usize);
         (ix < self.nx && iy < self.ny).then_some((ix, iy))
     }
 
