@@ -47,7 +47,12 @@ fn assert_reaches_goal(name: &str, map: &GridMap, out: &PlanOutcome) {
         .unwrap_or_else(|e| panic!("{name}: {e}"));
     let mid = ((end[0].x + end[1].x) / 2.0, (end[0].y + end[1].y) / 2.0);
     assert!((mid.0 - GOAL.x).hypot(mid.1 - GOAL.y) <= 0.04 + 1e-9, "{name}: ends at {mid:?}");
-    assert!((end[0].yaw - GOAL.yaw).abs() <= 0.1 + 1e-9 && (end[0].yaw - end[1].yaw).abs() < 1e-9, "{name}: {end:?}");
+    // Headings are not wrapped along a plan: a plan that turned a full circle ends at 2π.
+    let wrap = compiler::footstep::search::wrap;
+    assert!(
+        wrap(end[0].yaw - GOAL.yaw).abs() <= 0.1 + 1e-9 && (end[0].yaw - end[1].yaw).abs() < 1e-9,
+        "{name}: {end:?}"
+    );
 }
 
 #[test]
@@ -64,6 +69,23 @@ fn rrt_solves_the_narrow_passage_and_the_local_minima() {
         // The route goes around the obstacles: well over the 4 m straight line, each foot's
         // swings add up to the path it walks.
         assert!(report.steps >= 25, "{name}: {} steps", report.steps);
+    }
+}
+
+#[test]
+fn rrt_gets_through_with_any_seed_not_only_the_default_one() {
+    // A tree whose vertices pressed against a wall keep being picked spends its budget there:
+    // before failed vertices were set aside, 6 of 15 seeds found no plan through `narrow` in
+    // 100 000 expansions. Here every seed has 60 000.
+    for name in ["narrow", "minimum"] {
+        let decl = scenario(name).unwrap();
+        let map = GridMap::from_decl(&decl, &|p| std::fs::read(p)).unwrap();
+        for seed in (0..6u64).map(|s| s * 7919 + 1) {
+            let m = mission(Some(decl.clone()), START, vec![nav(GOAL, PlannerChoice::Rrt, 0.6)]);
+            let options = PlanOptions { seed, ..PlanOptions::default() };
+            let out = plan_mission_detailed(&m, &map, &FootstepParams::default(), &options);
+            assert_reaches_goal(&format!("{name}, seed {seed}"), &map, &out);
+        }
     }
 }
 

@@ -8,7 +8,10 @@
 //! extends with a small weighted A* (ε = 3, `EXTEND_EXPANSIONS`, straight-line heuristic, any
 //! heading) toward that point: the state it gets closest to becomes a new vertex when it made
 //! progress. The local search turns and side-steps where a greedy step could not, so the tree
-//! crosses a narrow gap once a target falls beyond it. A vertex within `CONNECT_RADIUS` of the
+//! crosses a narrow gap once a target falls beyond it. A vertex whose extension added nothing
+//! (no progress, or only a stance the tree already has) is set aside for later targets: pressed
+//! against a wall, it would otherwise be the nearest vertex to every target beyond that wall and
+//! spend a local search on each. A vertex within `CONNECT_RADIUS` of the
 //! goal tries to finish with an A* over the navigate's own (geodesic) heuristic (ε = 2,
 //! `CONNECT_EXPANSIONS`) that lands the feet side by side in the goal region.
 //!
@@ -18,7 +21,7 @@
 
 use super::heuristic::DistanceToGoal;
 use super::params::PlanOptions;
-use super::search::{Goal, Graph, Limits, Stop, ara_star};
+use super::search::{Goal, Graph, Limits, Stop, ara_star, wrap};
 use crate::plan::Foothold;
 use language::ir::Pose2;
 use std::time::Instant;
@@ -28,7 +31,7 @@ const GOAL_BIAS: f64 = 0.3;
 const STEER: f64 = 1.2;
 /// The local search stops within this distance of its target (m).
 const EXTEND_TOLERANCE: f64 = 0.1;
-const EXTEND_EXPANSIONS: u64 = 400;
+const EXTEND_EXPANSIONS: u64 = 300;
 /// A new vertex must bring the stance this much closer to the target (m).
 const MIN_PROGRESS: f64 = 0.05;
 const CONNECT_RADIUS: f64 = 0.8;
@@ -39,6 +42,14 @@ const REFINE_EXPANSIONS: u64 = 20_000;
 const REFINE_EPSILON: f64 = 2.0;
 /// Half-width of the corridor around the RRT's route that guides it (m).
 const REFINE_CORRIDOR: f64 = 0.35;
+/// Failed extensions after which a vertex is no longer extended (until every vertex has
+/// failed). Over 31 seeds, 1 with 300-expansion extensions had the fewest expansions to the
+/// first plan on `narrow` and `minimum` (medians 7.8 k and 12.4 k; 2 or 3 failures, 200 or 400
+/// expansions: up to 2× more; before, 43 k and 42 k, and 6 of 15 seeds failed on `narrow`).
+const MAX_FAILED_EXTENSIONS: u8 = 1;
+/// A reached stance this close to a vertex's (m, rad) is that vertex again.
+const DUPLICATE: f64 = 0.03;
+const DUPLICATE_YAW: f64 = 0.1;
 /// Draws of a free target before falling back to the goal.
 const TARGET_TRIES: usize = 16;
 
@@ -113,6 +124,10 @@ pub fn rrt(graph: &mut Graph, roots: &[u32], limits: Limits, seed: u64, bounds: 
     let mut closest = 0usize;
     let mut closest_d = f64::INFINITY;
     let mut tried_connect: Vec<bool> = vec![false; tree.len()];
+    // Extensions from each vertex that added nothing: a vertex pressed against an obstacle
+    // stops being picked (`MAX_FAILED_EXTENSIONS`), instead of spending a local search on every target
+    // beyond that obstacle.
+    let mut failed: Vec<u8> = vec![0; tree.len()];
     let mut result: Option<(usize, Tail)> = None;
     let extend_options = PlanOptions { initial_epsilon: 3.0, epsilon_step: 0.0, ..graph.options.clone() };
     // Vertices to try connecting from: the roots first.
@@ -148,6 +163,9 @@ pub fn rrt(graph: &mut Graph, roots: &[u32], limits: Limits, seed: u64, bounds: 
         let mut near = 0usize;
         let mut best = f64::INFINITY;
         for (i, v) in tree.iter().enumerate() {
+            if failed[i] >= MAX_FAILED_EXTENSIONS {
+                continue;
+            }
             let m = v.mid();
             let d = (m[0] - target[0]).hypot(m[1] - target[1]);
             if d < best {
@@ -155,21 +173,37 @@ pub fn rrt(graph: &mut Graph, roots: &[u32], limits: Limits, seed: u64, bounds: 
                 near = i;
             }
         }
+        if !best.is_finite() {
+            // Every vertex has failed: give them all another chance.
+            failed.iter_mut().for_each(|f| *f = 0);
+            continue;
+        }
         let m = tree[near].mid();
         let scale = if best > STEER { STEER / best } else { 1.0 };
         let aim = [m[0] + (target[0] - m[0]) * scale, m[1] + (target[1] - m[1]) * scale];
         let budget = EXTEND_EXPANSIONS.min(limits.max_expansions - spent);
         let (reached, n) = extend(graph, &extend_options, &tree[near], aim, budget, t0);
         spent += n;
+        let mut grew = false;
         if let Some(mut v) = reached {
             v.parent = near;
             v.cost += tree[near].cost;
             let progress = (m[0] - aim[0]).hypot(m[1] - aim[1]) - (v.mid()[0] - aim[0]).hypot(v.mid()[1] - aim[1]);
-            if progress >= MIN_PROGRESS {
+            let known = tree.iter().any(|u| {
+                let (a, b) = (u.mid(), v.mid());
+                (a[0] - b[0]).hypot(a[1] - b[1]) < DUPLICATE
+                    && wrap(u.support.yaw - v.support.yaw).abs() < DUPLICATE_YAW
+            });
+            if progress >= MIN_PROGRESS && !known {
                 tree.push(v);
                 tried_connect.push(false);
+                failed.push(0);
                 pending.push(tree.len() - 1);
+                grew = true;
             }
+        }
+        if !grew {
+            failed[near] = failed[near].saturating_add(1);
         }
     };
     let explored = tree.iter().map(Vertex::mid).collect();
