@@ -48,8 +48,9 @@ static ALLOC: Counting = Counting;
 
 const RUNS: usize = 3;
 
-/// `PLANNER_RUNS` (runs per row), `PLANNER_ONLY` (comma-separated row-name prefixes) and
-/// `PLANNER_DEADLINE` (s) narrow the table down for profiling.
+/// `PLANNER_RUNS` (runs per row), `PLANNER_ONLY` (comma-separated row-name prefixes; the seed
+/// rows are "narrow seeds" and "minimum seeds"), `PLANNER_DEADLINE` (s) and `PLANNER_SEEDS`
+/// narrow the table down for profiling.
 fn env_runs() -> usize {
     std::env::var("PLANNER_RUNS").ok().and_then(|v| v.parse().ok()).unwrap_or(RUNS).max(1)
 }
@@ -182,6 +183,69 @@ fn print(name: &str, map: &GridMap, approach: &ApproachTable, planner: PlannerCh
     );
 }
 
+/// The RRT draws random targets: one seed's first plan says little. Over `PLANNER_SEEDS` seeds
+/// (default 9; `PlanOptions::seed` = 1 + 7919·s), the median and worst time and the median
+/// expansions to the first plan, and how many seeds found none within the deadline (at most 1 s).
+fn seed_table(approach: &ApproachTable) {
+    let seeds: u64 = std::env::var("PLANNER_SEEDS").ok().and_then(|v| v.parse().ok()).unwrap_or(9);
+    let rows: Vec<(&str, PlannerChoice)> = ["narrow", "minimum"]
+        .into_iter()
+        .flat_map(|n| [(n, PlannerChoice::Auto), (n, PlannerChoice::Rrt)])
+        .filter(|(n, _)| selected(&format!("{n} seeds")))
+        .collect();
+    if rows.is_empty() || seeds == 0 {
+        return;
+    }
+    let deadline = env_deadline().min(1.0);
+    println!();
+    println!("First plan over {seeds} seeds (deadline {deadline} s):");
+    println!();
+    println!("| scenario | planner | median ms | worst ms | median first exp | no plan |");
+    println!("|----------|---------|-----------|----------|------------------|---------|");
+    let params = FootstepParams::default();
+    let model = TransitionModel::stdlib("thbip2").unwrap();
+    for (name, planner) in rows {
+        let map = GridMap::from_decl(&scenario(name).unwrap(), &|p| std::fs::read(p)).unwrap();
+        let terrain = Terrain::new(
+            &map,
+            check_radius(&params, map.resolution),
+            params.sole_inner.max(params.sole_outer) + map.resolution,
+            params.flatness,
+        );
+        let mut firsts = Vec::new();
+        for s in 0..seeds {
+            let options = PlanOptions { budget: Budget::WallClock, seed: 1 + 7919 * s, ..PlanOptions::default() };
+            let stance = stance(START, 0.10);
+            let out = navigate(
+                &terrain,
+                &params,
+                &model,
+                Some(approach),
+                &options,
+                stance,
+                GOAL,
+                planner,
+                deadline,
+                0,
+                Default::default(),
+            );
+            firsts.extend(out.first_solution);
+        }
+        let failed = seeds as usize - firsts.len();
+        if firsts.is_empty() {
+            println!("| {name} | {planner:?} | — | — | — | {failed} |");
+            continue;
+        }
+        let worst = firsts.iter().map(|f| f.1).fold(0.0, f64::max);
+        println!(
+            "| {name} | {planner:?} | {} | {} | {:.0} | {failed} |",
+            ms(Some(median(firsts.iter().map(|f| f.1).collect()))),
+            ms(Some(worst)),
+            median(firsts.iter().map(|f| f.0 as f64).collect()),
+        );
+    }
+}
+
 fn main() {
     println!(
         "Footstep planner (FootstepParams::default, stdlib thbip2 transitions, median of {RUNS} runs, wall-clock deadline 2 s)"
@@ -213,6 +277,7 @@ fn main() {
             print(name, &map, &approach, p, START, GOAL);
         }
     }
+    seed_table(&approach);
     // Scaling: a 30 m × 15 m hall with pillars, across 25 m.
     for res in [0.05, 0.01] {
         let mut features = Vec::new();
