@@ -329,7 +329,7 @@ fn band_half_width(params: &FootstepParams, dx: f64, dy: f64, yaws: (f64, f64), 
 /// [`swing_clearance`] for the whole sole of `foot` as the gait swings it: the ankle straight from
 /// `from` to `to` (`(x, y, yaw)`), the heading turning the short way in step with it. Two parts:
 /// the band the sole sweeps across the ankle's path (see [`swept_half_width`]), and what it
-/// sweeps beyond the band's ends outside both end soles (see [`swept_ends_clearance`]): a corner
+/// sweeps beyond the band's ends outside both end soles (see `swept_ends_clearance`): a corner
 /// at an intermediate heading, or of a sole at an angle to its path.
 pub fn swing_clearance_swept(
     terrain: &Terrain,

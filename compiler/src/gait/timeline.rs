@@ -176,7 +176,7 @@ impl KickSwing {
     }
 }
 
-/// Fraction of the circle about the hip the kicking ankle follows (see [`KickSwing`]).
+/// Fraction of the circle about the hip the kicking ankle follows (see `KickSwing`).
 pub const KICK_ARC: f64 = 0.5;
 
 /// Hip centre → ankle height of a lifted kicking leg (m): THBIP-II's walking posture (thigh +

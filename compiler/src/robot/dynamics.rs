@@ -112,7 +112,7 @@ pub fn center_of_mass(model: &Model, data: &mut Data, config: &Config) -> Vector
 /// Free-floating recursive Newton–Euler: joint torques and the total external wrench for the
 /// motion `(config, v, a)`. Sizes: 14 joints, 15 bodies; no allocation.
 ///
-/// The recursion runs in body coordinates ([`super::body_frame`]); of [`Data`] it fills the
+/// The recursion runs in body coordinates (`body_frame`); of [`Data`] it fills the
 /// world-frame positions (`rot`, `pos`, `axis`, `com`, `com_total`), which [`support_wrenches`]
 /// uses, not the world-frame motion fields (those are [`forward_motion`]'s).
 pub fn rnea<'d>(model: &Model, data: &'d mut Data, config: &Config, v: &Velocity, a: &Acceleration) -> &'d Wrenches {
