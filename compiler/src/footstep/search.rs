@@ -233,9 +233,12 @@ struct StateIndex {
 }
 
 impl StateIndex {
+    /// Fibonacci hashing: the product's top bits, which every key bit reaches (the placement in
+    /// bits 52.. included: the same foothold put down by different placements must not share a
+    /// home slot, and every probe past it costs a node load).
     #[inline]
     fn home(key: u64, mask: usize) -> usize {
-        (key.wrapping_mul(0x9e37_79b9_7f4a_7c15) >> 32) as usize & mask
+        (key.wrapping_mul(0x9e37_79b9_7f4a_7c15) >> (mask as u64).leading_zeros()) as usize
     }
     #[inline]
     fn get(&self, key: u64, nodes: &Nodes) -> Option<u32> {
@@ -341,6 +344,35 @@ fn pack_foothold(r: &Result<i16, Reject>) -> u32 {
     }
 }
 
+/// What the heuristic and the goal test take from a support foot's heading: a function of the
+/// family's frame and the heading bin only, so worked out once per root for every bin.
+#[derive(Clone, Copy, Debug)]
+struct Heading {
+    /// Within the goal's heading tolerance.
+    at_goal: bool,
+    /// Heading bins still to turn beyond the tolerance, and the steps that takes at least.
+    turn_bins: u64,
+    by_turn: u64,
+}
+
+/// What every candidate step of one expansion shares.
+struct Expansion {
+    /// The support foot `F`, its world foothold and height (mm), and its node's `g`.
+    f: FootKey,
+    support: Foothold,
+    support_z: i16,
+    support_g: u32,
+    /// The support's [`Graph::foot_bound`]: the swing foot's of every successor.
+    support_bound: f64,
+    /// The swing foot `G` and its height (mm).
+    other: Foothold,
+    other_z: i16,
+    placing_left: bool,
+    /// Start of this side's and heading's row in the `[side][heading][placement]` table.
+    row: usize,
+    improving_only: bool,
+}
+
 /// The footstep graph: nodes generated so far, their index, and what expanding them needs.
 pub struct Graph<'a> {
     pub terrain: &'a Terrain<'a>,
@@ -360,6 +392,13 @@ pub struct Graph<'a> {
     /// The start foot `G` of each root family, and the root support's height (mm).
     root_other: Vec<Foothold>,
     root_z: Vec<i16>,
+    /// `[family][heading bin]`: what `h` and the goal test need of a lattice heading.
+    headings: Vec<Heading>,
+    /// The heading bin's angle (rad), [`TransitionModel::max_reach`] and
+    /// [`FootstepParams::sole_radius`] (m).
+    bin: f64,
+    reach: f64,
+    sole_radius: f64,
     pub rejects: RejectStats,
     max_swing: f64,
     /// The free-space approach bound, when it holds for this goal region, and whether the
@@ -411,6 +450,10 @@ impl<'a> Graph<'a> {
             apart,
             root_other: Vec::new(),
             root_z: Vec::new(),
+            headings: Vec::new(),
+            bin: model.bin_angle(),
+            reach: model.max_reach(),
+            sole_radius: params.sole_radius(),
             rejects: RejectStats::default(),
             max_swing: model.max_swing(),
             approach: None,
@@ -446,6 +489,10 @@ impl<'a> Graph<'a> {
             apart: self.apart.clone(),
             root_other: Vec::new(),
             root_z: Vec::new(),
+            headings: Vec::new(),
+            bin: self.bin,
+            reach: self.reach,
+            sole_radius: self.sole_radius,
             rejects: RejectStats::default(),
             max_swing: self.max_swing,
             approach: self.approach.filter(|t| t.fits(goal.tolerance, goal.yaw_tolerance)),
@@ -474,10 +521,20 @@ impl<'a> Graph<'a> {
             }
         };
         self.root_z.push(z);
+        let max_turn = self.model.max_turn_bins().max(1) as f64;
+        for k in 0..self.model.heading_bins {
+            // The yaw exactly as `world` gives it.
+            let yaw = support.yaw + k as f64 * self.bin;
+            let err = wrap(yaw - self.goal.pose.yaw).abs();
+            let turn_bins = ((err - self.goal.yaw_tolerance).max(0.0) / self.bin - 1e-9).ceil().max(0.0) as u64;
+            let by_turn = (turn_bins as f64 / max_turn).ceil() as u64;
+            self.headings.push(Heading { at_goal: err <= self.goal.yaw_tolerance, turn_bins, by_turn });
+        }
         let foot = FootKey::new(family, 0, 0, 0, support.foot == Foot::Left).expect("origin fits");
         let key = foot.state(ROOT);
         let id = self.nodes.len() as u32;
-        let dead = self.h(&self.world_hold(foot, z), &other, ROOT) == UNREACHED;
+        let dg = self.foot_bound(&other);
+        let dead = self.h(foot, &self.world_hold(foot, z), &other, dg, ROOT) == UNREACHED;
         self.nodes.push(Node::new(key, false, dead));
         self.index.insert(key, id, &self.nodes);
         Ok(id)
@@ -489,46 +546,61 @@ impl<'a> Graph<'a> {
         if n.dead_end() {
             return UNREACHED;
         }
-        self.h(&self.hold(id), &self.other_foot(id), n.prev())
+        let other = self.other_foot(id);
+        self.h(n.foot(), &self.hold(id), &other, self.foot_bound(&other), n.prev())
     }
 
     #[inline]
     fn world(&self, f: FootKey) -> (f64, f64, f64) {
         let fr = self.frames[f.family() as usize];
         let (lx, ly) = (f.ix() as f64 * self.model.position, f.iy() as f64 * self.model.position);
-        (
-            fr.x + fr.cos * lx - fr.sin * ly,
-            fr.y + fr.sin * lx + fr.cos * ly,
-            fr.yaw + f.k() as f64 * self.model.bin_angle(),
-        )
+        (fr.x + fr.cos * lx - fr.sin * ly, fr.y + fr.sin * lx + fr.cos * ly, fr.yaw + f.k() as f64 * self.bin)
     }
 
     #[inline]
     fn world_hold(&self, f: FootKey, z_mm: i16) -> Foothold {
-        let (x, y, yaw) = self.world(f);
-        Foothold { foot: if f.left() { Foot::Left } else { Foot::Right }, x, y, z: z_mm as f64 / 1000.0, yaw }
+        hold_at(f, self.world(f), z_mm)
     }
 
     /// The support foothold `F` of node `id` (world).
     #[inline]
     pub fn hold(&self, id: u32) -> Foothold {
         let n = &self.nodes[id as usize];
-        self.world_hold(n.foot(), self.z_of(n))
+        let f = n.foot();
+        let w = self.world(f);
+        hold_at(f, w, self.z_at(n, w.0, w.1))
     }
 
     /// The support height (mm) of node `n`: the root's, else what the terrain windows or the
     /// foothold cache said when the state was made (a node exists only on a valid foothold).
     #[inline]
     fn z_of(&self, n: &Node) -> i16 {
+        let (x, y, _) = self.world(n.foot());
+        self.z_at(n, x, y)
+    }
+
+    /// [`Graph::z_of`] with the support's world position `(x, y)` given.
+    #[inline]
+    fn z_at(&self, n: &Node, x: f64, y: f64) -> i16 {
         let f = n.foot();
         if n.prev() == ROOT {
             return self.root_z[f.family() as usize];
         }
-        let (x, y, _) = self.world(f);
         if let Some(z) = self.terrain.flat_window(x, y) {
             return z;
         }
         self.feet.get(&f.0).map(|&r| r as u16 as i16).unwrap_or(0)
+    }
+
+    /// The heuristic's remaining-swing bound of one foot (see [`DistanceToGoal`]).
+    #[inline]
+    fn foot_bound(&self, f: &Foothold) -> f64 {
+        self.heuristic.foot_lower_bound(f.x, f.y, f.foot == Foot::Left)
+    }
+
+    #[inline]
+    fn heading(&self, f: FootKey) -> Heading {
+        self.headings[f.family() as usize * self.model.heading_bins as usize + f.k() as usize]
     }
 
     /// Highest terrain under the swing that put node `id`'s support down (world z, m): the
@@ -557,17 +629,16 @@ impl<'a> Graph<'a> {
         if n.parent == NONE { self.root_other[n.foot().family() as usize] } else { self.hold(n.parent) }
     }
 
-    /// Heuristic of the state with support `f` and swing foot `g` (see the module docs);
-    /// [`UNREACHED`] when no path to the goal exists.
-    fn h(&self, f: &Foothold, g: &Foothold, prev: u8) -> u32 {
-        if self.is_goal(f, g, prev) {
+    /// Heuristic of the state with support `f` (lattice key `fk`) and swing foot `g`, whose
+    /// [`Graph::foot_bound`] is `dg` (the same for every successor of an expansion; see the
+    /// module docs); [`UNREACHED`] when no path to the goal exists.
+    fn h(&self, fk: FootKey, f: &Foothold, g: &Foothold, dg: f64, prev: u8) -> u32 {
+        let heading = self.heading(fk);
+        if self.is_goal(heading, f, g, prev) {
             return 0;
         }
         let c = &self.options.costs;
-        let (df, dg) = (
-            self.heuristic.foot_lower_bound(f.x, f.y, f.foot == Foot::Left),
-            self.heuristic.foot_lower_bound(g.x, g.y, g.foot == Foot::Left),
-        );
+        let df = self.foot_bound(f);
         if !df.is_finite() || !dg.is_finite() {
             return UNREACHED;
         }
@@ -576,9 +647,7 @@ impl<'a> Graph<'a> {
         let (ng, nf) = (swings(dg), swings(df));
         let by_g = if ng > 0 { 2 * ng - 1 } else { 0 };
         let by_f = 2 * nf;
-        let yaw_err = (wrap(f.yaw - self.goal.pose.yaw).abs() - self.goal.yaw_tolerance).max(0.0);
-        let turn_bins = (yaw_err / self.model.bin_angle() - 1e-9).ceil().max(0.0) as u64;
-        let by_turn = (turn_bins as f64 / self.model.max_turn_bins().max(1) as f64).ceil() as u64;
+        let Heading { turn_bins, by_turn, .. } = heading;
         let steps = by_g.max(by_f).max(by_turn).max(1);
         let dist_mm = ((df + dg) * 1000.0).floor().max(0.0) as u64;
         // Steps and turns, and swing length, are separate parts of the cost: each has its bound.
@@ -590,20 +659,18 @@ impl<'a> Graph<'a> {
         (steps_turns + dist_mm).min(UNREACHED as u64 - 1) as u32
     }
 
-    fn is_goal(&self, f: &Foothold, g: &Foothold, prev: u8) -> bool {
+    fn is_goal(&self, heading: Heading, f: &Foothold, g: &Foothold, prev: u8) -> bool {
         if prev as usize != self.model.together {
             return false;
         }
         let (mx, my) = ((f.x + g.x) / 2.0, (f.y + g.y) / 2.0);
-        dist(mx - self.goal.pose.x, my - self.goal.pose.y) <= self.goal.tolerance
-            && wrap(f.yaw - self.goal.pose.yaw).abs() <= self.goal.yaw_tolerance
+        dist(mx - self.goal.pose.x, my - self.goal.pose.y) <= self.goal.tolerance && heading.at_goal
     }
 
-    /// The support height (mm) at `key`, or the kind of rejection (the cell-by-cell checks are
-    /// cached per foot key).
-    fn foothold(&mut self, key: FootKey) -> Result<i16, usize> {
-        let (x, y, yaw) = self.world(key);
-        if let Some(z) = self.terrain.flat_window(x, y) {
+    /// The support height (mm) at `key` (world pose `(x, y, yaw)`, terrain cell `cell`), or the
+    /// kind of rejection (the cell-by-cell checks are cached per foot key).
+    fn foothold(&mut self, key: FootKey, (x, y, yaw): (f64, f64, f64), cell: Option<usize>) -> Result<i16, usize> {
+        if let Some(z) = self.terrain.flat_window_at(cell) {
             return Ok(z);
         }
         if let Some(&r) = self.feet.get(&key.0) {
@@ -637,24 +704,38 @@ impl<'a> Graph<'a> {
     fn expand(&mut self, id: u32, out: &mut Vec<(u32, u32, u32)>, improving_only: bool) {
         out.clear();
         self.expansions += 1;
-        let (foot, z_mm, g_id) = {
+        let (foot, z_mm, hold, g_id) = {
             let n = &self.nodes[id as usize];
-            (n.foot(), self.z_of(n), n.g)
+            let f = n.foot();
+            let w = self.world(f);
+            let z = self.z_at(n, w.0, w.1);
+            (f, z, hold_at(f, w, z), n.g)
         };
-        let hold = self.world_hold(foot, z_mm);
         let other = self.other_foot(id);
-        let placing_left = !foot.left();
-        let reach = self.model.max_reach();
+        let reach = self.reach;
         let near_goal = dist(hold.x - self.goal.pose.x, hold.y - self.goal.pose.y) <= 2.0 * reach + self.goal.tolerance;
-        let clear_area =
-            self.terrain.clearance(hold.x, hold.y) >= reach + self.params.sole_radius() + self.params.clearance;
+        let clear_area = self.terrain.clearance(hold.x, hold.y) >= reach + self.sole_radius + self.params.clearance;
+        let placing_left = !foot.left();
+        let side = if placing_left { 0 } else { 1 };
+        let e = Expansion {
+            f: foot,
+            support: hold,
+            support_z: z_mm,
+            support_g: g_id,
+            support_bound: self.foot_bound(&hold),
+            other,
+            other_z: crate::world::mm(other.z),
+            placing_left,
+            row: (side * self.model.heading_bins as usize + foot.k() as usize) * self.model.placements.len(),
+            improving_only,
+        };
         let (mut tried, mut valid) = (0usize, 0usize);
         let mut start = 0usize;
         for level in 0..4 {
             let end = self.model.set_end[level];
             for i in start..end {
                 tried += 1;
-                if self.try_step(foot, &hold, z_mm, g_id, &other, placing_left, i, false, improving_only, out) {
+                if self.try_step(&e, i, false, out) {
                     valid += 1;
                 }
             }
@@ -665,39 +746,28 @@ impl<'a> Graph<'a> {
         }
         if !clear_area {
             for i in self.model.set_end[3]..self.model.placements.len() {
-                self.try_step(foot, &hold, z_mm, g_id, &other, placing_left, i, true, improving_only, out);
+                self.try_step(&e, i, true, out);
             }
         }
     }
 
-    #[allow(clippy::too_many_arguments)]
-    fn try_step(
-        &mut self,
-        f: FootKey,
-        support: &Foothold,
-        support_z: i16,
-        support_g: u32,
-        other: &Foothold,
-        placing_left: bool,
-        i: usize,
-        step_change: bool,
-        improving_only: bool,
-        out: &mut Vec<(u32, u32, u32)>,
-    ) -> bool {
+    fn try_step(&mut self, e: &Expansion, i: usize, step_change: bool, out: &mut Vec<(u32, u32, u32)>) -> bool {
+        let f = e.f;
         let bins = self.model.heading_bins as i32;
-        let n_placements = self.model.placements.len();
-        if !self.apart[((if placing_left { 0 } else { 1 }) * bins as usize + f.k() as usize) * n_placements + i] {
+        if !self.apart[e.row + i] {
             self.rejects.add(Reject::FeetOverlap);
             return false;
         }
-        let (dx, dy) = self.model.offset(placing_left, f.k() as u32, i);
-        let dk = self.model.yaw_bins(placing_left, i);
+        let (dx, dy) = self.model.offset(e.placing_left, f.k() as u32, i);
+        let dk = self.model.yaw_bins(e.placing_left, i);
         let nk = (f.k() as i32 + dk).rem_euclid(bins) as u16;
-        let Some(nk) = FootKey::new(f.family(), f.ix() + dx, f.iy() + dy, nk, placing_left) else {
-            self.rejects.add(Reject::OffMap { x: support.x, y: support.y });
+        let Some(nk) = FootKey::new(f.family(), f.ix() + dx, f.iy() + dy, nk, e.placing_left) else {
+            self.rejects.add(Reject::OffMap { x: e.support.x, y: e.support.y });
             return false;
         };
-        let z = match self.foothold(nk) {
+        let w = self.world(nk);
+        let cell = self.terrain.cell(w.0, w.1);
+        let z = match self.foothold(nk, w, cell) {
             Ok(z) => z,
             Err(kind) => {
                 if kind != usize::MAX {
@@ -707,7 +777,7 @@ impl<'a> Graph<'a> {
             }
         };
         let tol = self.terrain.tol_mm as i32;
-        let rise = z as i32 - support_z as i32;
+        let rise = z as i32 - e.support_z as i32;
         if step_change && rise.abs() <= tol {
             return false; // not a rejection: the placement simply does not apply here
         }
@@ -715,11 +785,12 @@ impl<'a> Graph<'a> {
             self.rejects.add(Reject::Rise { rise: rise as f64 / 1000.0 });
             return false;
         }
-        let hold = self.world_hold(nk, z);
+        let hold = hold_at(nk, w, z);
         let key = nk.state(i as u8);
         let c = &self.options.costs;
+        let other = &e.other;
         let swing_mm = (dist(hold.x - other.x, hold.y - other.y) * 1000.0).round() as u32;
-        let clearance = self.terrain.clearance(hold.x, hold.y) - self.params.sole_radius();
+        let clearance = self.terrain.clearance_at(cell) - self.sole_radius;
         let near = if clearance < c.near_distance {
             ((1.0 - clearance.max(0.0) / c.near_distance) * c.near_obstacle as f64).round() as u32
         } else {
@@ -736,19 +807,18 @@ impl<'a> Graph<'a> {
             // An edge that cannot improve its successor is ignored by the search: skip the
             // swing check, the dearest test of all (the landing was valid, which is what the
             // dynamic calling counts).
-            Some(s) if improving_only && support_g.saturating_add(cost) >= self.nodes[s as usize].g => return true,
+            Some(s) if e.improving_only && e.support_g.saturating_add(cost) >= self.nodes[s as usize].g => return true,
             _ => {}
         }
-        let g_z = crate::world::mm(other.z);
         let (a, b) = ((other.x, other.y, other.yaw), (hold.x, hold.y, hold.yaw));
-        if let Err(r) = swing_clearance_swept(self.terrain, self.params, hold.foot, a, b, z.max(g_z)) {
+        if let Err(r) = swing_clearance_swept(self.terrain, self.params, hold.foot, a, b, z.max(e.other_z)) {
             self.rejects.add(r);
             return true;
         }
         let Some(succ) = known else {
-            let h = self.h(&hold, support, i as u8);
+            let h = self.h(nk, &hold, &e.support, e.support_bound, i as u8);
             let s = self.nodes.len() as u32;
-            let goal = h != UNREACHED && self.is_goal(&hold, support, i as u8);
+            let goal = h != UNREACHED && self.is_goal(self.heading(nk), &hold, &e.support, i as u8);
             self.nodes.push(Node::new(key, goal, h == UNREACHED));
             self.index.insert(key, s, &self.nodes);
             if h != UNREACHED {
@@ -758,8 +828,8 @@ impl<'a> Graph<'a> {
         };
         // `h` is a function of the state (F and G follow from the key), recomputed, not stored,
         // and only needed when this edge improves the state (else the search ignores it).
-        let h = if support_g.saturating_add(cost) < self.nodes[succ as usize].g {
-            self.h(&hold, support, i as u8)
+        let h = if e.support_g.saturating_add(cost) < self.nodes[succ as usize].g {
+            self.h(nk, &hold, &e.support, e.support_bound, i as u8)
         } else {
             UNREACHED
         };
@@ -795,6 +865,12 @@ impl<'a> Graph<'a> {
     pub fn memory_bytes(&self) -> usize {
         self.nodes.bytes() + self.index.slots.len() * 4 + self.feet.capacity() * (std::mem::size_of::<(u64, u32)>() + 1)
     }
+}
+
+/// The foothold of foot key `f` at world pose `(x, y, yaw)` and height `z_mm`.
+#[inline]
+fn hold_at(f: FootKey, (x, y, yaw): (f64, f64, f64), z_mm: i16) -> Foothold {
+    Foothold { foot: if f.left() { Foot::Left } else { Foot::Right }, x, y, z: z_mm as f64 / 1000.0, yaw }
 }
 
 fn goal_frame(goal: Goal) -> (f64, f64, f64, f64, f64) {

@@ -93,11 +93,22 @@ impl<'m> Terrain<'m> {
     /// flat within the tolerance; `None` means "look closer", not "invalid".
     #[inline]
     pub fn flat_window(&self, x: f64, y: f64) -> Option<i16> {
+        self.flat_window_at(self.cell(x, y))
+    }
+
+    /// The cell index of `(x, y)` ([`GridMap::cell_of`]), for several lookups at one point.
+    #[inline]
+    pub fn cell(&self, x: f64, y: f64) -> Option<usize> {
+        self.map.cell_of(x, y).map(|(ix, iy)| iy * self.map.nx + ix)
+    }
+
+    /// [`Terrain::flat_window`] at the point of [`Terrain::cell`] `cell`.
+    #[inline]
+    pub fn flat_window_at(&self, cell: Option<usize>) -> Option<i16> {
         if !self.map.bounded {
             return Some(0);
         }
-        let (ix, iy) = self.map.cell_of(x, y)?;
-        let i = iy * self.map.nx + ix;
+        let i = cell?;
         let (lo, hi) = (self.win_lo[i], self.win_hi[i]);
         (lo != LO_BLOCKED && hi != HI_BLOCKED && hi - lo <= self.tol_mm).then_some(hi)
     }
@@ -132,11 +143,17 @@ impl<'m> Terrain<'m> {
     /// large on the unbounded floor.
     #[inline]
     pub fn clearance(&self, x: f64, y: f64) -> f64 {
+        self.clearance_at(self.cell(x, y))
+    }
+
+    /// [`Terrain::clearance`] at the point of [`Terrain::cell`] `cell`.
+    #[inline]
+    pub fn clearance_at(&self, cell: Option<usize>) -> f64 {
         if !self.map.bounded {
             return 65.0;
         }
-        match self.map.cell_of(x, y) {
-            Some((ix, iy)) => self.clearance_mm[iy * self.map.nx + ix] as f64 / 1000.0,
+        match cell {
+            Some(i) => self.clearance_mm[i] as f64 / 1000.0,
             None => 0.0,
         }
     }
