@@ -125,7 +125,7 @@ pub fn report_text(
             text
         );
     }
-    // How each `navigate` was planned: the "ε bound, expansions and time".
+    // How each `navigate` was planned: which planner, its ε bound, expansions and time.
     for n in &c.plan.navigation {
         let span = mission.statements.get(n.statement).map_or(mission.span, |st| st.span);
         let (line, col) = db.line_col(span);
