@@ -80,6 +80,16 @@ fn stance(p: Pose2, w: f64) -> [Foothold; 2] {
     })
 }
 
+/// The per-map precomputation, as `plan_mission` makes it.
+fn terrain<'a>(map: &'a GridMap, params: &FootstepParams) -> Terrain<'a> {
+    Terrain::new(
+        map,
+        check_radius(params, map.resolution),
+        params.sole_inner.max(params.sole_outer) + map.resolution,
+        params.flatness,
+    )
+}
+
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(|a, b| a.partial_cmp(b).unwrap());
     v[v.len() / 2]
@@ -114,12 +124,7 @@ fn run(
     let options = PlanOptions { budget: Budget::WallClock, ..PlanOptions::default() };
     let base = reset_peak();
     let t = Instant::now();
-    let terrain = Terrain::new(
-        map,
-        check_radius(&params, map.resolution),
-        params.sole_inner.max(params.sole_outer) + map.resolution,
-        params.flatness,
-    );
+    let terrain = terrain(map, &params);
     let pre = t.elapsed().as_secs_f64();
     let pre_mem = PEAK.load(Ordering::Relaxed) - base;
     let mut rows = Vec::new();
@@ -206,12 +211,7 @@ fn seed_table(approach: &ApproachTable) {
     let model = TransitionModel::stdlib("thbip2").unwrap();
     for (name, planner) in rows {
         let map = GridMap::from_decl(&scenario(name).unwrap(), &|p| std::fs::read(p)).unwrap();
-        let terrain = Terrain::new(
-            &map,
-            check_radius(&params, map.resolution),
-            params.sole_inner.max(params.sole_outer) + map.resolution,
-            params.flatness,
-        );
+        let terrain = terrain(&map, &params);
         let mut firsts = Vec::new();
         for s in 0..seeds {
             let options = PlanOptions { budget: Budget::WallClock, seed: 1 + 7919 * s, ..PlanOptions::default() };
