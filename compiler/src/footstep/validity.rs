@@ -632,10 +632,19 @@ fn corridor_clearance(
     if let Some(narrow) = window {
         let mut high = z_top;
         let mut fast = true;
+        // While the foothold windows along the path are level with `z_top`, they answer for the
+        // swing windows too (same centres, larger), and their wider cover spares the checks
+        // beyond the band's ends: the very same result, for one lookup per sample.
+        let mut level = true;
         for i in 0..=n {
             let t = i as i64 as f64 / n as i64 as f64;
             let (x, y) = (from.0 + t * dx, from.1 + t * dy);
-            let w = if narrow { terrain.swing_high(x, y) } else { terrain.window_high(x, y) };
+            let wide = if level || !narrow { terrain.window_high(x, y) } else { i16::MAX };
+            if level && wide <= z_top {
+                continue;
+            }
+            level = false;
+            let w = if narrow { terrain.swing_high(x, y) } else { wide };
             if w > z_top.saturating_add(tol) {
                 fast = false;
                 break;
@@ -644,7 +653,7 @@ fn corridor_clearance(
         }
         if fast {
             // Every point of the path is within half a sample spacing of a window's centre.
-            let k = if narrow { terrain.swing_window } else { terrain.window };
+            let k = if narrow && !level { terrain.swing_window } else { terrain.window };
             return Ok((high, (k as f64 - 1.0) * res - 0.5 * len / n as f64));
         }
     }
