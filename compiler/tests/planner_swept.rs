@@ -171,21 +171,22 @@ fn the_gait_turns_the_sole_in_step_with_the_ankle() {
 
 /// A straight swing at an angle to its sole (the robot's: a long toe, a narrow inner half): the
 /// inner toe corner runs along the band's side and on beyond its end, outside the touchdown
-/// sole's clearance margin. A post there is refused; 2 cm further out (beyond the band's side
-/// too, 2 cm from the sweep) it is not.
+/// sole's clearance margin. A post there is refused; 3.5 cm further out (beyond the band's side
+/// too, 2 cm from the sweep of the sole lengthened by its pitch's reach) it is not.
 #[test]
 fn a_straight_swing_across_its_sole_is_checked_beyond_the_band_end() {
     let params = FootstepParams::from_model(&Model::thbip2().unwrap());
     let from = hold(1.0, 1.0, 0.0);
     let to = hold(1.12, 1.03, 0.0);
-    for (y0, refused) in [(0.980, true), (0.960, false)] {
+    for (y0, refused) in [(0.980, true), (0.945, false)] {
         let map = post_map(1.135, 1.140, y0, y0 + 0.005);
         let res = map.resolution;
         let terrain = Terrain::new(&map, check_radius(&params, res), swing_radius(&params, res), params.flatness);
         for h in [from, to] {
             assert_eq!(foothold_height(&terrain, &params, h.foot, h.x, h.y, h.yaw), Ok(0), "{h:?}");
         }
-        assert_eq!(common::corridor_high(&map, &params, &from, &to) == 500, refused, "the sampled sweep, post at {y0}");
+        let sampled = common::corridor_high(&map, &params.swinging(), &from, &to);
+        assert_eq!(sampled == 500, refused, "the sampled sweep, post at {y0}");
         let out = swing_clearance_swept(&terrain, &params, Foot::Left, (from.x, from.y, 0.0), (to.x, to.y, 0.0), 0);
         assert_eq!(out.is_err(), refused, "post at y {y0}: {out:?}");
     }
@@ -193,10 +194,10 @@ fn a_straight_swing_across_its_sole_is_checked_beyond_the_band_end() {
 
 /// Random single swings (turning or not, with the robot's sole), each with a post on one cell the
 /// gait's sole really passes over in flight, outside both end soles' clearance margins (the
-/// furthest such cell beyond the ends of the ankle's path): the planner refuses every one that
-/// the planar sweep (the independent sampler: ankle on the footholds' line, sole flat) meets.
-/// The gait's pitched sole reaches a few millimetres beyond that model along the foot; those
-/// posts are counted, not asserted (the planner's model of the swing is planar).
+/// furthest such cell beyond the ends of the ankle's path): the planner refuses every one. The
+/// gait pitches the sole, which then reaches beyond the flat sole along the foot; the posts only
+/// the pitched sole reaches (the independent sampler with a flat sole misses them: ankle on the
+/// footholds' line, sole flat) are refused too, through the lengthened sole the planner sweeps.
 #[test]
 fn every_swing_the_gait_sweeps_over_a_post_is_refused() {
     let (_, params, sole, dt) = robot();
@@ -252,7 +253,6 @@ fn every_swing_the_gait_sweeps_over_a_post_is_refused() {
         }
         if common::corridor_high(&map, &params, &g, &n) < 500 {
             pitched += 1;
-            continue;
         }
         tested += 1;
         let out = swing_clearance_swept(&terrain, &params, Foot::Left, (g.x, g.y, g.yaw), (n.x, n.y, n.yaw), 0);
@@ -261,7 +261,7 @@ fn every_swing_the_gait_sweeps_over_a_post_is_refused() {
             "case {case}: {g:?} to {n:?} swings over a post at ({cx:.4}, {cy:.4}), accepted: {out:?}"
         );
     }
-    assert!(tested > 150, "{tested} swings tested ({pitched} posts only the pitched sole reaches)");
+    assert!(tested > 150 && pitched > 10, "{tested} swings tested ({pitched} posts only the pitched sole reaches)");
     eprintln!("{tested} swings over a post refused; {pitched} posts only the pitched sole reaches");
 }
 

@@ -69,6 +69,8 @@ fn the_swing_checks_give_the_reference_results_to_the_bit() {
         let map = random_map(&mut rng, resolution);
         let mut params = if case % 2 == 0 { robot.clone() } else { FootstepParams::default() };
         params.flatness = [0.005, 0.002, 0.01][case / 3 % 3];
+        // The reference predates the pitched sole's reach: with none, the sweeps are the same.
+        params.swing_pitch_reach = 0.0;
         // The planner's windows, or ones too small for any band (the exact scan alone).
         let radius = if case % 5 == 4 {
             (0.03, 0.02)

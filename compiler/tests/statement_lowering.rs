@@ -166,24 +166,40 @@ fn the_first_edge_is_found_from_any_offset() {
     }
 }
 
-/// A side step never widens the stance past the model's widest placement, and the total is exact.
+/// Side steps, and walks with a sideways share, never widen the stance past the model's widest
+/// placement nor let the feet cross, and move the stance by exactly the distance asked for.
 #[test]
-fn side_steps_keep_to_the_widest_placement_and_go_the_whole_way() {
+fn sideways_motions_keep_to_the_widest_placement_and_go_the_whole_way() {
+    use std::f64::consts::{FRAC_1_SQRT_2, FRAC_PI_2, FRAC_PI_6};
     let model = TransitionModel::stdlib("thbip2").unwrap();
     let widest = model.placements.iter().map(|p| p.y).fold(0.0, f64::max);
-    let m = mission(None, Pose2 { x: 0.0, y: 0.0, yaw: 0.0 }, vec![Motion::Sidestep { distance: 0.25 }]);
     let params = FootstepParams::default();
-    let out = plan_mission_detailed(&m, &GridMap::flat(), &params, &PlanOptions::default());
-    assert!(out.diagnostics.is_empty(), "{:?}", out.diagnostics);
-    let end = common::check_plan(&GridMap::flat(), &params, &model, &out.plan, &|_| false).unwrap();
-    let mut stance = out.plan.start;
-    for a in &out.plan.actions {
-        let Action::Step { to, .. } = a.action else { continue };
-        let i = if to.foot == language::ir::Foot::Left { 0 } else { 1 };
-        stance[i] = to;
-        let width = (stance[0].y - stance[1].y).abs();
-        assert!(width <= widest + 1e-9, "stance {width} m wide, widest placement {widest} m");
+    let walk = |distance: f64, direction: f64| Motion::Walk { distance, direction };
+    let cases = [
+        (Motion::Sidestep { distance: 0.25 }, [0.0, 0.25]),
+        (Motion::Sidestep { distance: -0.13 }, [0.0, -0.13]),
+        (walk(0.3, -FRAC_PI_2), [0.0, -0.3]),
+        (walk(-0.2, FRAC_PI_2), [0.0, -0.2]),
+        (walk(1.0, FRAC_PI_6), [FRAC_PI_6.cos(), 0.5]),
+        (walk(0.6, -1.5 * FRAC_PI_2), [-0.6 * FRAC_1_SQRT_2, -0.6 * FRAC_1_SQRT_2]),
+    ];
+    for (motion, moved) in cases {
+        let m = mission(None, Pose2 { x: 0.0, y: 0.0, yaw: 0.0 }, vec![motion.clone()]);
+        let out = plan_mission_detailed(&m, &GridMap::flat(), &params, &PlanOptions::default());
+        assert!(out.diagnostics.is_empty(), "{motion:?}: {:?}", out.diagnostics);
+        let end = common::check_plan(&GridMap::flat(), &params, &model, &out.plan, &|_| false)
+            .unwrap_or_else(|e| panic!("{motion:?}: {e}"));
+        let mut stance = out.plan.start;
+        for a in &out.plan.actions {
+            let Action::Step { to, .. } = a.action else { continue };
+            let i = if to.foot == language::ir::Foot::Left { 0 } else { 1 };
+            stance[i] = to;
+            // The heading stays 0: the left foot's lateral offset from the right is its y.
+            let width = stance[0].y - stance[1].y;
+            assert!(width > 0.0, "{motion:?}: the feet crossed");
+            assert!(width <= widest + 1e-9, "{motion:?}: stance {width} m wide, widest placement {widest} m");
+        }
+        let mid = [(end[0].x + end[1].x) / 2.0, (end[0].y + end[1].y) / 2.0];
+        assert!((mid[0] - moved[0]).hypot(mid[1] - moved[1]) < 1e-9, "{motion:?}: moved to {mid:?}, not {moved:?}");
     }
-    let mid = (end[0].y + end[1].y) / 2.0;
-    assert!((mid - 0.25).abs() < 1e-9, "moved {mid} m");
 }

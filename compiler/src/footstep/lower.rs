@@ -324,7 +324,10 @@ impl Lowering<'_> {
     }
 
     /// Walk `distance` along `direction` (relative to the heading) in equal steps no longer than
-    /// `step_length`, leading with the foot on the side of the motion, then close the stance.
+    /// `step_length`. Along the heading the feet alternate, leading with the left, and the last
+    /// step closes the stance. With a sideways share they move in pairs, as in a side step
+    /// ([`Lowering::in_pairs`]): alternating feet would cross over, or stretch the stance wider
+    /// than the legs can hold.
     fn walk(&mut self, distance: f64, direction: f64, step_length: f64, what: &str) -> Result<(), Diagnostic> {
         if distance.abs() < 1e-9 {
             return Ok(());
@@ -339,14 +342,16 @@ impl Lowering<'_> {
         }
         let (distance, direction) =
             if distance < 0.0 { (-distance, direction + std::f64::consts::PI) } else { (distance, direction) };
+        if direction.sin().abs() > 1e-9 {
+            return self.in_pairs(distance, direction, step_length, what);
+        }
         let heading = self.stance[0].yaw;
         let n = (distance / step_length - 1e-9).ceil().max(1.0) as usize;
         let stride = distance / n as f64;
         let (su, cu) = (heading + direction).sin_cos();
         let m0 = midpoint(self.stance);
         let lat = [0, 1].map(|i| (self.stance[i].x - m0.0, self.stance[i].y - m0.1));
-        let lead = if direction.sin() < -1e-9 { Foot::Right } else { Foot::Left };
-        let mut foot = lead;
+        let mut foot = Foot::Left;
         for j in 1..=n + 1 {
             let along = stride * j.min(n) as f64;
             let l = lat[idx(foot)];
@@ -388,37 +393,46 @@ impl Lowering<'_> {
         Ok(())
     }
 
-    /// Step sideways: the foot on that side steps out, the other closes, in equal pairs no wider
-    /// than the transition model's widest placement (the widest stance `navigate` uses, and one
-    /// the gait can shift its weight across: at the robot's full 20 cm lateral reach the leg left
-    /// behind would need more ankle roll than the joint has).
+    /// Step sideways by `distance` (positive to the left).
     fn sidestep(&mut self, distance: f64) -> Result<(), Diagnostic> {
         if distance.abs() < 1e-9 {
             return Ok(());
         }
+        let side = std::f64::consts::FRAC_PI_2.copysign(distance);
+        self.in_pairs(distance.abs(), side, f64::INFINITY, "sidestep")
+    }
+
+    /// Move the stance `distance` along `direction` (relative to the heading, with a sideways
+    /// share) in equal pairs of steps: the foot on the side of the motion steps out, the other
+    /// follows by the same vector. A pair is no longer than `max_stride`, and its sideways share
+    /// no wider than the transition model's widest placement allows (the widest stance `navigate`
+    /// uses, and one the gait can shift its weight across: at the robot's full 20 cm lateral reach
+    /// the leg left behind would need more ankle roll than the joint has).
+    fn in_pairs(&mut self, distance: f64, direction: f64, max_stride: f64, what: &str) -> Result<(), Diagnostic> {
         let width = (self.stance[0].x - self.stance[1].x).hypot(self.stance[0].y - self.stance[1].y);
         let widest = self.ctx.model.placements.iter().map(|p| p.y).fold(0.0, f64::max);
         let max_lateral = widest.min(self.ctx.params.max_step_width);
-        let per = max_lateral - width;
-        if per <= 1e-3 {
+        let room = max_lateral - width;
+        if room <= 1e-3 {
             return Err(Diagnostic::error(
                 "E0410",
                 format!(
-                    "sidestep: the stance is already {width:.2} m wide, the robot's lateral reach is {max_lateral:.2} m"
+                    "{what}: the stance is already {width:.2} m wide, the robot's lateral reach is {max_lateral:.2} m"
                 ),
                 self.span,
                 "this statement",
             ));
         }
-        let n = (distance.abs() / per - 1e-9).ceil().max(1.0) as usize;
+        let per = max_stride.min(room / direction.sin().abs());
+        let n = (distance / per - 1e-9).ceil().max(1.0) as usize;
         let d = distance / n as f64;
         let heading = self.stance[0].yaw;
-        let (s, c) = heading.sin_cos();
-        let lead = if distance > 0.0 { Foot::Left } else { Foot::Right };
+        let (su, cu) = (heading + direction).sin_cos();
+        let lead = if direction.sin() > 0.0 { Foot::Left } else { Foot::Right };
         for _ in 0..n {
             for foot in [lead, other(lead)] {
                 let f = self.stance[idx(foot)];
-                self.step("sidestep", foot, (f.x - s * d, f.y + c * d, heading))?;
+                self.step(what, foot, (f.x + d * cu, f.y + d * su, heading))?;
             }
         }
         Ok(())

@@ -30,7 +30,14 @@ pub struct FootstepParams {
     pub flatness: f64,
     /// Smallest gap between the two soles.
     pub foot_gap: f64,
+    /// How far beyond the flat sole, along the foot, the swinging sole reaches when the gait
+    /// pitches it (ankle height × sine of the largest swing pitch): the swing check sweeps a sole
+    /// this much longer at heel and toe.
+    pub swing_pitch_reach: f64,
 }
+
+/// THBIP-II's sole underside → ankle axes (m), as its robot config has it.
+const THBIP2_ANKLE_HEIGHT: f64 = 0.035;
 
 impl Default for FootstepParams {
     /// THBIP-II figures until a robot config is supplied: a 0.12 m × 0.07 m sole centred on the
@@ -49,12 +56,13 @@ impl Default for FootstepParams {
             clearance: 0.01,
             flatness: 0.005,
             foot_gap: 0.01,
+            swing_pitch_reach: THBIP2_ANKLE_HEIGHT * crate::gait::timeline::MAX_SWING_PITCH.sin(),
         }
     }
 }
 
 impl FootstepParams {
-    /// The planner's figures from a robot config (sole rectangle and reach); the planner's own
+    /// The planner's figures from a robot config (sole rectangle, ankle height and reach); the planner's own
     /// tolerances (clearance, flatness, foot gap) keep their defaults.
     #[allow(clippy::too_many_arguments)]
     pub fn from_robot_numbers(
@@ -62,6 +70,7 @@ impl FootstepParams {
         toe: f64,
         inner: f64,
         outer: f64,
+        ankle_height: f64,
         step_height: f64,
         step_over_height: f64,
         max_step_length: f64,
@@ -81,6 +90,7 @@ impl FootstepParams {
             max_step_length,
             max_step_width,
             foot_gap: (min_foot_separation - inner * 2.0).max(d.foot_gap),
+            swing_pitch_reach: ankle_height * crate::gait::timeline::MAX_SWING_PITCH.sin(),
             ..d
         }
     }
@@ -100,6 +110,13 @@ impl FootstepParams {
         x.hypot(y)
     }
 
+    /// These figures with the sole lengthened at heel and toe by [`FootstepParams::swing_pitch_reach`]:
+    /// the flat sole whose sweep holds the pitched one's.
+    pub fn swinging(&self) -> FootstepParams {
+        let reach = self.swing_pitch_reach;
+        FootstepParams { sole_heel: self.sole_heel + reach, sole_toe: self.sole_toe + reach, ..self.clone() }
+    }
+
     /// The sole rectangle `[x_min, x_max, y_min, y_max]` in the foot frame of `foot`.
     pub fn sole_rect(&self, foot: Foot) -> [f64; 4] {
         match foot {
@@ -116,6 +133,7 @@ impl FootstepParams {
             s.toe,
             s.inner,
             s.outer,
+            s.ankle_height,
             r.step_height,
             r.step_over_height,
             r.max_step_length,
@@ -140,6 +158,7 @@ impl FootstepParams {
             self.clearance,
             self.flatness,
             self.foot_gap,
+            self.swing_pitch_reach,
         ];
         if !all.iter().all(|v| v.is_finite() && *v >= 0.0) {
             return Err("footstep parameters must be finite and non-negative".into());

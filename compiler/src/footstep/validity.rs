@@ -330,7 +330,8 @@ fn band_half_width(params: &FootstepParams, dx: f64, dy: f64, yaws: (f64, f64), 
 /// `from` to `to` (`(x, y, yaw)`), the heading turning the short way in step with it. Two parts:
 /// the band the sole sweeps across the ankle's path (see [`swept_half_width`]), and what it
 /// sweeps beyond the band's ends outside both end soles (see `swept_ends_clearance`): a corner
-/// at an intermediate heading, or of a sole at an angle to its path.
+/// at an intermediate heading, or of a sole at an angle to its path. The swept sole is
+/// [`FootstepParams::swinging`]: lengthened at heel and toe by how far the gait's pitch reaches.
 pub fn swing_clearance_swept(
     terrain: &Terrain,
     params: &FootstepParams,
@@ -341,9 +342,11 @@ pub fn swing_clearance_swept(
 ) -> Result<i16, Reject> {
     // The end headings' sines and cosines serve the band's width and the checks beyond its ends.
     let sc = [heading_sin_cos(from.2), heading_sin_cos(to.2)];
-    let half = band_half_width(params, to.0 - from.0, to.1 - from.1, (from.2, to.2), sc);
+    // The gait pitches the sole in flight: a flat sole that much longer holds its footprint.
+    let swinging = params.swinging();
+    let half = band_half_width(&swinging, to.0 - from.0, to.1 - from.1, (from.2, to.2), sc);
     let (high, cover) = corridor_clearance(terrain, params, (from.0, from.1), (to.0, to.1), half, z_top)?;
-    Ok(high.max(swept_ends_clearance(terrain, params, foot, (from, to), sc, z_top, cover)?))
+    Ok(high.max(swept_ends_clearance(terrain, params, &swinging, foot, (from, to), sc, z_top, cover)?))
 }
 
 /// `yaw.sin_cos()`, remembered per thread by the angle's bits (so the very same values): the
@@ -375,9 +378,11 @@ fn heading_sin_cos(yaw: f64) -> (f64, f64) {
 /// margin (checked with the foothold, no higher than `z_top` plus the tolerance) or in a clear
 /// terrain window. `cover`: every cell within this distance of the ankle path is known to be
 /// clear (the band's terrain windows); then nothing is scanned. `sc`: the end headings' `(sin, cos)`.
+#[allow(clippy::too_many_arguments)]
 fn swept_ends_clearance(
     terrain: &Terrain,
     params: &FootstepParams,
+    swinging: &FootstepParams,
     foot: Foot,
     (from, to): ((f64, f64, f64), (f64, f64, f64)),
     sc: [(f64, f64); 2],
@@ -390,10 +395,11 @@ fn swept_ends_clearance(
     let Path { len, ux, uy, grow: band_grow } = Path::new((from.0, from.1), (to.0, to.1), res);
     // The turn the short way, as the gait makes it.
     let turn = crate::gait::timeline::unwrap_near(from.2, to.2) - from.2;
-    let travel = len + params.sole_radius() * turn.abs();
+    let travel = len + swinging.sole_radius() * turn.abs();
     let n = (travel / res).ceil().max(1.0) as usize;
     let grow = travel / (2.0 * n as f64);
-    let r = params.sole_rect(foot);
+    // The swinging sole sweeps; the end soles' margins are the footholds' own.
+    let (r, flat) = (swinging.sole_rect(foot), params.sole_rect(foot));
     // How far from its ankle a grown sample sole holds cell centres.
     let cell = 0.5 * res * std::f64::consts::SQRT_2;
     let reach = (r[0].abs().max(r[1]) + grow + cell).hypot(r[2].abs().max(r[3]) + grow + cell);
@@ -408,7 +414,7 @@ fn swept_ends_clearance(
         ends.iter().any(|&(x, y, s, c, g)| {
             poly.iter().all(|p| {
                 let (lx, ly) = (c * (p[0] - x) + s * (p[1] - y), -s * (p[0] - x) + c * (p[1] - y));
-                lx >= r[0] - g && lx <= r[1] + g && ly >= r[2] - g && ly <= r[3] + g
+                lx >= flat[0] - g && lx <= flat[1] + g && ly >= flat[2] - g && ly <= flat[3] + g
             })
         })
     };

@@ -400,6 +400,11 @@ const TAB1_TRAIL: f64 = 0.16;
 /// would ask the ankle for more dorsiflexion than it has (THBIP-II: 1.0 rad) in the walking crouch.
 const SWING_TOE_DOWN: f64 = 0.35;
 
+/// The largest pitch (rad, either way) a sole takes in flight: the early-swing toe-down (heel
+/// strike pitches it at most 0.15 rad, toe-off at most 0.30). The footstep planner's swing check
+/// sweeps a sole lengthened by the ankle height × its sine.
+pub const MAX_SWING_PITCH: f64 = SWING_TOE_DOWN;
+
 /// Normalised swing time at which the swing foot reaches its apex height (the apex is held until
 /// 1 − `APEX_START`); the toe-down pitch peaks there.
 const APEX_START: f64 = 0.35;
