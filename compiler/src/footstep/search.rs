@@ -408,6 +408,10 @@ pub struct Graph<'a> {
     /// Goal pose with its heading's sine and cosine (for the approach table).
     goal_frame: (f64, f64, f64, f64, f64),
     pub expansions: u64,
+    /// Check a swing only when the search expands the state it reached, not when it reaches it
+    /// (the RRT's extensions: most states a greedy local search reaches are never expanded).
+    /// The path to a state is then only known clear up to [`Graph::valid_prefix`].
+    pub lazy_swings: bool,
 }
 
 impl<'a> Graph<'a> {
@@ -460,6 +464,7 @@ impl<'a> Graph<'a> {
             approach_on: false,
             goal_frame: goal_frame(goal),
             expansions: 0,
+            lazy_swings: false,
         }
     }
 
@@ -499,6 +504,7 @@ impl<'a> Graph<'a> {
             approach_on: false,
             goal_frame: goal_frame(goal),
             expansions: 0,
+            lazy_swings: false,
         }
     }
 
@@ -616,6 +622,34 @@ impl<'a> Graph<'a> {
         let (a, b) = ((from.x, from.y, from.yaw), (hold.x, hold.y, hold.yaw));
         let high = swing_clearance_swept(self.terrain, self.params, hold.foot, a, b, top).unwrap_or(top);
         high as f64 / 1000.0
+    }
+
+    /// Whether the swing that put node `id`'s support down clears the map (a root's does).
+    pub fn swing_clears(&self, id: u32) -> bool {
+        let n = &self.nodes[id as usize];
+        if n.parent == NONE {
+            return true;
+        }
+        let (hold, from) = (self.hold(id), self.other_foot_of_parent(id));
+        let top = self.z_of(n).max(crate::world::mm(from.z));
+        let (a, b) = ((from.x, from.y, from.yaw), (hold.x, hold.y, hold.yaw));
+        swing_clearance_swept(self.terrain, self.params, hold.foot, a, b, top).is_ok()
+    }
+
+    /// The last state on the path from the root to `id` up to which every swing clears the map:
+    /// `id` itself unless [`Graph::lazy_swings`] let a blocked one through (a state whose parent
+    /// changed after it was expanded, or a goal reached but not expanded).
+    pub fn valid_prefix(&self, id: u32) -> u32 {
+        let mut chain = Vec::new();
+        let mut cur = id;
+        while self.nodes[cur as usize].parent != NONE {
+            chain.push(cur);
+            cur = self.nodes[cur as usize].parent;
+        }
+        match chain.iter().rev().find(|&&node| !self.swing_clears(node)) {
+            Some(&blocked) => self.nodes[blocked as usize].parent,
+            None => id,
+        }
     }
 
     /// Where the foot that landed at node `id` swung from: its parent's other foot.
@@ -811,7 +845,9 @@ impl<'a> Graph<'a> {
             _ => {}
         }
         let (a, b) = ((other.x, other.y, other.yaw), (hold.x, hold.y, hold.yaw));
-        if let Err(r) = swing_clearance_swept(self.terrain, self.params, hold.foot, a, b, z.max(e.other_z)) {
+        if !self.lazy_swings
+            && let Err(r) = swing_clearance_swept(self.terrain, self.params, hold.foot, a, b, z.max(e.other_z))
+        {
             self.rejects.add(r);
             return true;
         }
@@ -1115,6 +1151,9 @@ pub fn ara_star_with_hand_over(
                 break 'outer;
             }
             graph.nodes[id as usize].set_closed(true);
+            if graph.lazy_swings && !graph.swing_clears(id) {
+                continue; // reached over a swing taken on trust, which is blocked: not expanded
+            }
             let g = graph.nodes[id as usize].g;
             if h < closest_h || (h == closest_h && g < graph.nodes[closest as usize].g) {
                 if h < closest_h {
