@@ -119,6 +119,7 @@ fn statement(rng: &mut Rng, depth: usize) -> String {
 }
 
 fn mission(rng: &mut Rng) -> String {
+    // Both presets loaded for `gait level` / `gait natural` statements; the last is the default.
     let mut text = String::from("use robot thbip2\nuse gait natural\nuse gait level\nuse gait natural\n");
     let on = if map(rng, &mut text) { " on arena" } else { "" };
     let _ = writeln!(
