@@ -7,7 +7,7 @@ mod common;
 use compiler::footstep::heuristic::DistanceToGoal;
 use compiler::footstep::navigate::goal_footholds;
 use compiler::footstep::scenarios::*;
-use compiler::footstep::validity::check_radius;
+use compiler::footstep::validity::{check_radius, swing_clearance_swept};
 use compiler::footstep::*;
 use compiler::plan::{Action, Foothold};
 use compiler::world::GridMap;
@@ -255,4 +255,57 @@ fn auto_keeps_the_cheaper_plan_after_a_hand_over() {
     }
     assert!(auto.epsilon.is_finite(), "the resumed A* bounds the plan: ε {}", auto.epsilon);
     assert!(auto.expansions <= 50_000, "{} expansions over the budget", auto.expansions);
+}
+
+/// The RRT's extensions check a swing only when they expand the state it reached. Every state of
+/// such a search, cut back to `valid_prefix`, has a path whose swings all pass the swing check and
+/// clear the walls by the independent sampler; and the search did reach states over blocked
+/// swings (or the test would say nothing).
+#[test]
+fn a_lazy_search_keeps_a_path_only_up_to_its_first_blocked_swing() {
+    use compiler::footstep::search::{Goal, Graph, Limits, ara_star};
+    use language::ir::Pose2;
+    let params = FootstepParams::default();
+    let model = TransitionModel::stdlib("thbip2").unwrap();
+    let decl = scenario("narrow").unwrap();
+    let map = GridMap::from_decl(&decl, &|p| std::fs::read(p)).unwrap();
+    let half = params.sole_inner.max(params.sole_outer);
+    let terrain = Terrain::new(&map, check_radius(&params, map.resolution), half + map.resolution, params.flatness);
+    // From beside the wall toward a point straight through it (the gap is 1 m off the line).
+    let start = [
+        Foothold { foot: Foot::Left, x: 2.2, y: 2.55, z: 0.0, yaw: 0.0 },
+        Foothold { foot: Foot::Right, x: 2.2, y: 2.45, z: 0.0, yaw: 0.0 },
+    ];
+    let aim = [2.9, 2.5];
+    let heuristic = DistanceToGoal::straight(aim, 0.15, 0.15);
+    let options = PlanOptions { initial_epsilon: 3.0, epsilon_step: 0.0, ..PlanOptions::default() };
+    let region = Goal { pose: Pose2 { x: aim[0], y: aim[1], yaw: 0.0 }, tolerance: 0.1, yaw_tolerance: 4.0 };
+    let mut graph = Graph::new(&terrain, &params, &model, &options, &heuristic, region);
+    graph.lazy_swings = true;
+    let root = graph.add_root(start[1], start[0]).unwrap();
+    let limits = Limits { max_expansions: 300, wall: None, stagnation: None, first_plan: true };
+    ara_star(&mut graph, &[root], limits, std::time::Instant::now());
+    let mut cut = 0;
+    for id in 0..graph.nodes.len() as u32 {
+        let kept = graph.valid_prefix(id);
+        cut += (kept != id) as usize;
+        let mut stance = start;
+        for (hold, _) in graph.path(kept) {
+            let i = if hold.foot == Foot::Left { 0 } else { 1 };
+            let (from, top) = (stance[i], compiler::world::mm(hold.z.max(stance[i].z)));
+            let swing = swing_clearance_swept(
+                &terrain,
+                &params,
+                hold.foot,
+                (from.x, from.y, from.yaw),
+                (hold.x, hold.y, hold.yaw),
+                top,
+            );
+            assert!(swing.is_ok(), "state {id}: the kept path has a blocked swing to {hold:?}: {swing:?}");
+            let high = common::corridor_high(&map, &params.swinging(), &from, &hold);
+            assert!(high < 500, "state {id}: the kept path swings over a wall ({high} mm) to {hold:?}");
+            stance[i] = hold;
+        }
+    }
+    assert!(cut > 0, "no state of {} was reached over a blocked swing", graph.nodes.len());
 }
