@@ -14,24 +14,16 @@ use language::{RealFs, Severity, SourceDb, check_source};
 use std::fmt::Write as _;
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
-/// SplitMix64.
-struct Rng(u64);
+/// The planner's SplitMix64, drawing what a user would write.
+struct Rng(compiler::footstep::rrt::Rng);
 
 impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
-    }
     fn below(&mut self, n: u64) -> u64 {
-        self.next() % n
+        self.0.next_u64() % n
     }
-    /// Uniform in `[lo, hi]`, rounded to `digits` decimals (as a user would write it).
+    /// Uniform in `[lo, hi)`, rounded to `digits` decimals (as a user would write it).
     fn value(&mut self, lo: f64, hi: f64, digits: usize) -> String {
-        let u = (self.next() >> 11) as f64 / (1u64 << 53) as f64;
-        format!("{:.*}", digits, lo + u * (hi - lo))
+        format!("{:.*}", digits, lo + self.0.unit() * (hi - lo))
     }
     fn pick<'a>(&mut self, options: &[&'a str]) -> &'a str {
         options[self.below(options.len() as u64) as usize]
@@ -204,7 +196,7 @@ fn run(text: &str) -> (bool, usize, Vec<&'static str>) {
 fn random_missions_end_in_a_bundle_or_located_errors() {
     let count: u64 = std::env::var("RANDOM_MISSIONS").ok().and_then(|v| v.parse().ok()).unwrap_or(12);
     let seed: u64 = std::env::var("RANDOM_SEED").ok().and_then(|v| v.parse().ok()).unwrap_or(0x7481_9c2d);
-    let mut rng = Rng(seed);
+    let mut rng = Rng(compiler::footstep::rrt::Rng::new(seed));
     let (mut accepted, mut built) = (0, 0);
     let mut codes = std::collections::BTreeMap::<&str, usize>::new();
     for i in 0..count {

@@ -609,31 +609,32 @@ impl<'a> Graph<'a> {
         self.headings[f.family() as usize * self.model.heading_bins as usize + f.k() as usize]
     }
 
+    /// The swing check of the step that put node `id`'s support down, with the top of its two
+    /// footholds (mm); `None` for a root.
+    fn incoming_swing(&self, id: u32) -> Option<(Result<i16, Reject>, i16)> {
+        let n = &self.nodes[id as usize];
+        if n.parent == NONE {
+            return None;
+        }
+        let (hold, from) = (self.hold(id), self.other_foot_of_parent(id));
+        let top = self.z_of(n).max(crate::world::mm(from.z));
+        let (a, b) = ((from.x, from.y, from.yaw), (hold.x, hold.y, hold.yaw));
+        Some((swing_clearance_swept(self.terrain, self.params, hold.foot, a, b, top), top))
+    }
+
     /// Highest terrain under the swing that put node `id`'s support down (world z, m): the
     /// support's own height for a root.
     pub fn swing_high(&self, id: u32) -> f64 {
-        let n = &self.nodes[id as usize];
-        let z = self.z_of(n);
-        if n.parent == NONE {
-            return z as f64 / 1000.0;
-        }
-        let (hold, from) = (self.hold(id), self.other_foot_of_parent(id));
-        let top = z.max(crate::world::mm(from.z));
-        let (a, b) = ((from.x, from.y, from.yaw), (hold.x, hold.y, hold.yaw));
-        let high = swing_clearance_swept(self.terrain, self.params, hold.foot, a, b, top).unwrap_or(top);
+        let high = match self.incoming_swing(id) {
+            Some((swing, top)) => swing.unwrap_or(top),
+            None => self.z_of(&self.nodes[id as usize]),
+        };
         high as f64 / 1000.0
     }
 
     /// Whether the swing that put node `id`'s support down clears the map (a root's does).
     pub fn swing_clears(&self, id: u32) -> bool {
-        let n = &self.nodes[id as usize];
-        if n.parent == NONE {
-            return true;
-        }
-        let (hold, from) = (self.hold(id), self.other_foot_of_parent(id));
-        let top = self.z_of(n).max(crate::world::mm(from.z));
-        let (a, b) = ((from.x, from.y, from.yaw), (hold.x, hold.y, hold.yaw));
-        swing_clearance_swept(self.terrain, self.params, hold.foot, a, b, top).is_ok()
+        self.incoming_swing(id).is_none_or(|(swing, _)| swing.is_ok())
     }
 
     /// The last state on the path from the root to `id` up to which every swing clears the map:
