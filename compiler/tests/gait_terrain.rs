@@ -174,3 +174,72 @@ fn a_swing_clears_a_strip_just_ahead_of_the_lift_off_toe_or_behind_the_landing_h
         }
     }
 }
+
+/// Off a platform as high as the robot's step height: two steps on it, the lead foot down onto
+/// the floor `step` m ahead, the trailing foot beside it. The platform's edge is as close behind
+/// the landing heel as the planner lets it come (its clearance margin plus a cell).
+fn step_off(rise: f64, step: f64, sole_mode: language::ir::SoleMode) -> Result<Compiled, Vec<language::Diagnostic>> {
+    let sole = &model().config.sole;
+    let last_on = 0.16;
+    let landing = last_on + step;
+    let edge = landing - sole.heel - planner_gap();
+    let mut fx = terrain_walk(&[(0.08, rise), (last_on, rise), (landing, 0.0)], |span| language::ir::Gait {
+        sole_mode,
+        ..tab1(span)
+    });
+    for f in &mut fx.plan.start {
+        f.z = rise;
+    }
+    let platform = move |x: f64, _y: f64| if x < edge { rise } else { 0.0 };
+    compile_plan(&fx.db, model(), &fx.mission, &fx.plan, &platform, &CompileOptions::default())
+}
+
+#[test]
+fn a_step_down_of_the_full_step_height_clears_the_edge_with_either_sole() {
+    use language::ir::SoleMode;
+    // The foot moves over its foothold before it comes down (`STEP_DOWN_DESCENT`) and, with
+    // heel-toe soles, lands toe first (`TOE_LANDING`). Before, coming down as it moved, the lead
+    // heel cut into a 4.5 cm platform's edge 2 cm behind it (E0508), and from 4.6 cm on the
+    // trailing swing folded its leg past the ankle's dorsiflexion (E0501). Level soles cannot land
+    // toe first: a 0.20 m step down verifies from 4 cm (from 4.5 cm the trailing ankle, flat on
+    // the platform while the lead leg reaches down, needs more than its 1.0 rad).
+    let mut failures = Vec::new();
+    let full = model().config.reach.step_height;
+    for (rise, step, mode) in [
+        (full, 0.16, SoleMode::HeelToe),
+        (full, 0.20, SoleMode::HeelToe),
+        (full, 0.16, SoleMode::Level),
+        (0.04, 0.20, SoleMode::Level),
+    ] {
+        match step_off(rise, step, mode) {
+            Err(d) => failures.push(format!(
+                "{rise} m down, {step} m, {mode:?} soles: {:?}",
+                d.iter().map(|d| &d.message).collect::<Vec<_>>()
+            )),
+            Ok(c) => {
+                assert!(c.report.max_tracking_error <= 0.002, "tracking {} m", c.report.max_tracking_error);
+                let last = c.motion.base[c.motion.len() - 1].translation.vector.z;
+                assert!((last - standing_pelvis()).abs() < 1e-9, "ends standing on the floor: pelvis {last}");
+            }
+        }
+    }
+    assert!(failures.is_empty(), "steps off the platform rejected:\n{}", failures.join("\n"));
+}
+
+#[test]
+fn a_long_swing_up_clears_an_edge_just_ahead_of_the_lift_off_toe() {
+    // The trailing foot's 0.40 m swing (the longest placement pair) up onto the platform the lead
+    // foot stands on, whose edge is as close ahead of the lift-off toe as the planner lets it come.
+    // The foot rises a little before it moves (`STEP_UP_RISE`); before, a toe moving forward as it
+    // rose cut up to 14 mm into a 5 cm edge 2 cm ahead of it (E0508).
+    let edge = model().config.sole.toe + planner_gap();
+    let mut failures = Vec::new();
+    for rise in [0.02, 0.03, 0.04, model().config.reach.step_height] {
+        let fx = terrain_walk(&[(0.20, rise), (0.40, rise)], tab1);
+        let platform = move |x: f64, _y: f64| if x >= edge { rise } else { 0.0 };
+        if let Err(d) = compile_plan(&fx.db, model(), &fx.mission, &fx.plan, &platform, &CompileOptions::default()) {
+            failures.push(format!("{rise} m up: {:?}", d.iter().map(|d| &d.message).collect::<Vec<_>>()));
+        }
+    }
+    assert!(failures.is_empty(), "swings up rejected:\n{}", failures.join("\n"));
+}

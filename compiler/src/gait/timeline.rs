@@ -238,7 +238,13 @@ impl FootTrack {
                 yaw: m.to.yaw,
                 pitch,
                 roll: 0.0,
-                contact: if pitch < 0.0 { Contact::Heel } else { Contact::Flat },
+                contact: if pitch < 0.0 {
+                    Contact::Heel
+                } else if pitch > 0.0 {
+                    Contact::Toe
+                } else {
+                    Contact::Flat
+                },
                 foothold: m.to,
             };
         }
@@ -401,9 +407,28 @@ const TAB1_TRAIL: f64 = 0.16;
 const SWING_TOE_DOWN: f64 = 0.35;
 
 /// The largest pitch (rad, either way) a sole takes in flight: the early-swing toe-down (heel
-/// strike pitches it at most 0.15 rad, toe-off at most 0.30). The footstep planner's swing check
+/// strike pitches it at most 0.15 rad, toe-off at most 0.30, a toe-first landing 0.2). The footstep planner's swing check
 /// sweeps a sole lengthened by the ankle height × its sine.
 pub const MAX_SWING_PITCH: f64 = SWING_TOE_DOWN;
+
+/// Touchdown sole pitch (rad, toe down) of a foot stepping down with heel-toe soles: it lands toe
+/// first and rolls flat over the first third of the double support. The toe reaches the lower
+/// surface with the ankle toe × sin higher, so the pelvis need not come down as far for the lead
+/// leg, and the trailing leg, still flat on the higher surface, is less folded (a 0.20 m step down
+/// of 5 cm needs 0.2 rad; 0.15 was not enough).
+const TOE_LANDING: f64 = 0.2;
+
+/// Fraction of a step down's swing at its end in which the foot, already over its foothold, only
+/// comes down: the platform's edge may be as close behind the landing heel as the planner's
+/// clearance margin, and a foot coming down as it moves cut into it.
+const STEP_DOWN_DESCENT: f64 = 0.2;
+
+/// Fraction of a step up's swing at its start in which the foot only rises, before it moves
+/// forward: the edge may be as close ahead of the lift-off toe as the planner's clearance margin
+/// plus a cell (2 cm on a 1 cm map), and a toe moving forward as it rose cut into it from 3 cm
+/// rises on. A tenth holds the lifted foot behind the hip long enough to fold the trailing leg
+/// past the ankle's dorsiflexion (navigate_platforms.walk, E0501).
+const STEP_UP_RISE: f64 = 0.05;
 
 /// Normalised swing time at which the swing foot reaches its apex height (the apex is held until
 /// 1 − `APEX_START`); the toe-down pitch peaks there.
@@ -578,6 +603,13 @@ pub fn build(plan: &MotionPlan, gaits: &[&Gait], sole: &SoleGeometry, dt: f64) -
                     Some(Action::Step { to: n, .. }) if n.foot == swing
                 );
                 let heel_pitch = if next_same_foot { 0.0 } else { pitch };
+                let (stepping_up, stepping_down) = (to.z > from.z + 0.01, to.z < from.z - 0.01);
+                // Sole pitch at touchdown (> 0: toe first, < 0: heel first).
+                let landing_pitch = if stepping_down && g.sole_mode == SoleMode::HeelToe && !next_same_foot {
+                    TOE_LANDING
+                } else {
+                    -heel_pitch
+                };
                 let t_ds = t;
                 let t_lift = t + ds;
                 let t_land = t_lift + ss;
@@ -622,15 +654,15 @@ pub fn build(plan: &MotionPlan, gaits: &[&Gait], sole: &SoleGeometry, dt: f64) -
                 // (at 2/3 of the DS the minimum-jerk transfer is 79 % of the way over).
                 let half_ds = round_to(ds / 3.0, dt);
                 let ta = if toe_pitch > 0.0 { t_lift - half_ds } else { t_lift };
-                let tb = if heel_pitch > 0.0 { t_land + half_ds } else { t_land };
+                let tb = if landing_pitch != 0.0 { t_land + half_ds } else { t_land };
                 let lift_ankle = roll_ankle(&from, sole, toe_pitch);
-                let land_ankle = roll_ankle(to, sole, -heel_pitch);
-                let corner_drop = sole.toe.max(sole.heel) * swing_toe.max(heel_pitch).sin();
+                let land_ankle = roll_ankle(to, sole, landing_pitch);
+                let corner_drop = sole.toe.max(sole.heel) * swing_toe.max(landing_pitch.abs()).sin();
                 // Stepping down, the foot only has to leave its own (higher) surface: lifting it a
                 // full foot_lift above that as well would fold the swing leg against the hip, which
                 // the stance leg on the lower surface cannot raise (ankle dorsiflexion limit).
                 let high = from.z.max(to.z);
-                let surface_lift = if to.z < from.z - 0.01 { g.foot_lift.min(STEP_DOWN_LIFT) } else { g.foot_lift };
+                let surface_lift = if stepping_down { g.foot_lift.min(STEP_DOWN_LIFT) } else { g.foot_lift };
                 let obstacle_top = if *obstacle_height > high + 1e-3 {
                     obstacle_height + g.foot_lift.min(0.02)
                 } else {
@@ -652,7 +684,9 @@ pub fn build(plan: &MotionPlan, gaits: &[&Gait], sole: &SoleGeometry, dt: f64) -
                 // and just behind the heel) the foot rises before it moves forward and is over its
                 // foothold before it comes down.
                 let hold = if *obstacle_height > from.z.max(to.z) + 1e-3 { OBSTACLE_RISE * tt } else { 0.0 };
-                let (t_go, t_stop) = (t_lift + hold, t_land - hold);
+                let descent = if stepping_down { STEP_DOWN_DESCENT * tt } else { 0.0 };
+                let ascent = if stepping_up { STEP_UP_RISE * tt } else { 0.0 };
+                let (t_go, t_stop) = (t_lift + hold.max(ascent), t_land - hold.max(descent));
                 let path = [
                     Curve::rest_through(&[(t_go, lift_ankle[0]), (t_stop, land_ankle[0])]),
                     Curve::rest_through(&[(t_go, lift_ankle[1]), (t_stop, land_ankle[1])]),
@@ -673,14 +707,14 @@ pub fn build(plan: &MotionPlan, gaits: &[&Gait], sole: &SoleGeometry, dt: f64) -
                                 (t_lift, toe_pitch),
                                 (t_toe_down, toe_down),
                                 (t_lift + tt * level_at, 0.0),
-                                (t_land, -heel_pitch),
+                                (t_land, landing_pitch),
                             ],
                             (0.0, 0.0),
                             (0.0, 0.0),
                         )
                     } else {
                         Curve::through(
-                            &[(t_lift, toe_pitch), (t_lift + tt * level_at, 0.0), (t_land, -heel_pitch)],
+                            &[(t_lift, toe_pitch), (t_lift + tt * level_at, 0.0), (t_land, landing_pitch)],
                             (0.0, 0.0),
                             (0.0, 0.0),
                         )
@@ -711,7 +745,7 @@ pub fn build(plan: &MotionPlan, gaits: &[&Gait], sole: &SoleGeometry, dt: f64) -
                     pitch: [
                         Curve::rest_through(&[(ta.min(t_lift - dt), 0.0), (t_lift, toe_pitch)]),
                         pitch_swing,
-                        Curve::rest_through(&[(t_land, -heel_pitch), (tb.max(t_land + dt), 0.0)]),
+                        Curve::rest_through(&[(t_land, landing_pitch), (tb.max(t_land + dt), 0.0)]),
                     ],
                     path,
                     // The sole turns as the ankle travels (so over an obstacle it does not turn
