@@ -123,6 +123,24 @@ fn a_kick_across_the_support_foot_is_refused_with_a_hint_to_turn() {
 }
 
 #[test]
+fn a_kick_off_the_edge_of_the_map_is_refused_as_leaving_it() {
+    // The strike carries the left sole past x = 2 m, off the map: E0515 on the kick's line, not a
+    // penetration or clearance figure against the wall the map stands for there.
+    let source = "use robot thbip2\nmap room 2 m x 2 m resolution 1 cm { }\n\
+                  mission m on room start (1.85 m, 1 m) facing 0 deg {\n  kick left strength 80 % toward 0 deg\n}\n";
+    let (db, result) = compile_source("edge_kick.walk", source);
+    let Err(d) = result else { panic!("a kick off the map is accepted") };
+    let codes: Vec<&str> = d.iter().filter(|d| d.is_error()).map(|d| d.code).collect();
+    assert_eq!(codes, ["E0515"], "{d:#?}");
+    assert_eq!(db.line_col(d[0].primary.span).0, 4, "{d:#?}");
+    assert!(d[0].message.contains("Left sole leaves the map"), "{}", d[0].message);
+    // The same kick from 0.3 m further in stays on the map.
+    let inside = source.replace("start (1.85 m, 1 m)", "start (1.55 m, 1 m)");
+    let (_, result) = compile_source("inside_kick.walk", &inside);
+    assert!(result.is_ok(), "{:?}", result.err().map(|d| d.iter().map(|d| d.message.clone()).collect::<Vec<_>>()));
+}
+
+#[test]
 fn level_soles_climb_the_stairs_with_the_ankles_inside_their_limits() {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../examples/stairs.walk");
     let source = std::fs::read_to_string(path).expect("stairs example").replace("use gait natural", "use gait level");

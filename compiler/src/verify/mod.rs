@@ -32,6 +32,7 @@ pub mod codes {
     pub const CONTINUITY: &str = "E0512";
     pub const GAIT_TIMING: &str = "E0513";
     pub const KICK_DIRECTION: &str = "E0514";
+    pub const OFF_MAP: &str = "E0515";
 }
 
 /// Largest joint acceleration the harmonic-drive actuators can produce (rad/s²); URDF has no field.
@@ -93,6 +94,9 @@ fn help(code: &str) -> &'static str {
         codes::CLEARANCE => "raise foot_lift or plan around the obstacle",
         codes::BUS_LOAD => "use a longer control period or pack more values per CAN frame",
         codes::ZMP_TRACKING => "use a longer walking cycle or a gentler kick",
+        codes::OFF_MAP => {
+            "keep the motion on the map: start further from its edge, or walk or kick in another direction"
+        }
         codes::CONTINUITY => "the motion jumps between samples: a leg passes near its stretched-knee singularity",
         _ => "",
     }
@@ -132,6 +136,11 @@ impl Violations {
             None => self.worst.push(w),
         }
     }
+}
+
+/// Whether a terrain height is the wall the map stands for off its edge and on unknown cells.
+fn off_map(ground: f64) -> bool {
+    ground >= crate::world::WALL_MM as f64 / 1000.0 - 1e-6
 }
 
 /// Sole corners in the world (xy) and their heights.
@@ -272,7 +281,12 @@ pub fn verify_with_threads(
     v.worst.sort_by(|a, b| (a.statement, a.code).cmp(&(b.statement, b.code)));
     for w in &v.worst {
         let fmt = |x: f64| if w.unit == "m" { format!("{:.1} mm", x * 1000.0) } else { format!("{x:.3} {}", w.unit) };
-        let msg = format!("{}: {} vs limit {} at t = {:.3} s", w.what, fmt(w.value), fmt(w.limit), w.time);
+        // A check without a quantity (unit "") says only what happened, and when.
+        let msg = if w.unit.is_empty() {
+            format!("{} at t = {:.3} s", w.what, w.time)
+        } else {
+            format!("{}: {} vs limit {} at t = {:.3} s", w.what, fmt(w.value), fmt(w.limit), w.time)
+        };
         let mut d =
             Diagnostic::error(w.code, msg, span_of(w.statement), "the motion of this statement violates the limit")
                 .with_help(help(w.code));
@@ -477,6 +491,16 @@ fn check_samples(
             let f = &feet[i];
             for c in &corners[i] {
                 let ground = if f.contact == Contact::Air { terrain(c[0], c[1]) } else { f.foothold.z };
+                if off_map(ground) {
+                    let what = || {
+                        format!(
+                            "{foot:?} sole leaves the map (off its edge or over an unknown cell) at ({:.2} m, {:.2} m)",
+                            c[0], c[1]
+                        )
+                    };
+                    v.add(codes::OFF_MAP, st, 1.0, what, 0.0, 0.0, "", t);
+                    continue;
+                }
                 let depth = ground - c[2];
                 if depth > PENETRATION_TOLERANCE {
                     v.add(
@@ -520,6 +544,10 @@ fn check_samples(
             let base = sw.from.z.max(sw.to.z);
             for c in &corners[i] {
                 let ground = terrain(c[0], c[1]);
+                // Reported once, as E0515, by the check above.
+                if off_map(ground) {
+                    continue;
+                }
                 if ground > base + 1e-3 || sw.kick {
                     let gap = c[2] - ground;
                     if gap < SWING_CLEARANCE {
