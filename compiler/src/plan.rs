@@ -18,14 +18,21 @@ pub struct Foothold {
     pub yaw: f64,
 }
 
+/// How close (m) to a sole something higher than its surface makes a lift-off "near an edge"
+/// (the planner keeps its clearance margin, 1 cm, from it; 2 cm and more are cleared by the
+/// gait's usual rise).
+pub const EDGE_NEAR_LIFT_OFF: f64 = 0.02;
+
 #[derive(Clone, Debug, PartialEq)]
 pub enum Action {
     /// Both feet down, still, for `duration` (s).
     Stand { duration: f64 },
     /// Move the foot named in `to` from its current foothold to `to`. `obstacle_height` is the
     /// highest terrain (m, world z) under the straight swing path between the two footholds,
-    /// so the gait can lift the swing foot clear of it.
-    Step { to: Foothold, obstacle_height: f64 },
+    /// so the gait can lift the swing foot clear of it. `edge_near_lift_off`: something higher
+    /// than the surface the foot leaves lies within [`EDGE_NEAR_LIFT_OFF`] of its sole, so the
+    /// gait lifts it for longer before it moves.
+    Step { to: Foothold, obstacle_height: f64, edge_near_lift_off: bool },
     /// Kick with `foot` toward world yaw `direction` (rad); `strength` in 0..=1.
     Kick { foot: Foot, strength: f64, direction: f64 },
 }

@@ -226,20 +226,44 @@ fn a_step_down_of_the_full_step_height_clears_the_edge_with_either_sole() {
     assert!(failures.is_empty(), "steps off the platform rejected:\n{}", failures.join("\n"));
 }
 
+/// The lead foot's 0.20 m swing up by `rise` onto a platform whose edge is `gap` ahead of the
+/// lift-off toes, then the trailing foot's 0.40 m swing (the longest placement pair) onto it.
+fn swing_up(rise: f64, gap: f64, edge_near_lift_off: bool) -> Result<Compiled, Vec<language::Diagnostic>> {
+    let edge = model().config.sole.toe + gap;
+    let mut fx = terrain_walk(&[(0.20, rise), (0.40, rise)], tab1);
+    // Both feet leave from the floor beside each other, toes `gap` from the edge.
+    for a in &mut fx.plan.actions[..2] {
+        if let compiler::plan::Action::Step { edge_near_lift_off: near, .. } = &mut a.action {
+            *near = edge_near_lift_off;
+        }
+    }
+    let platform = move |x: f64, _y: f64| if x >= edge { rise } else { 0.0 };
+    compile_plan(&fx.db, model(), &fx.mission, &fx.plan, &platform, &CompileOptions::default())
+}
+
 #[test]
 fn a_long_swing_up_clears_an_edge_just_ahead_of_the_lift_off_toe() {
-    // The trailing foot's 0.40 m swing (the longest placement pair) up onto the platform the lead
-    // foot stands on, whose edge is as close ahead of the lift-off toe as the planner lets it come.
-    // The foot rises a little before it moves (`STEP_UP_RISE`); before, a toe moving forward as it
-    // rose cut up to 14 mm into a 5 cm edge 2 cm ahead of it (E0508).
-    let edge = model().config.sole.toe + planner_gap();
+    // The foot rises before it moves: for a twentieth of the swing (`STEP_UP_RISE`), a tenth when
+    // the planner marks the edge near (`EDGE_NEAR_LIFT_OFF`, 2 cm; it keeps its 1 cm clearance).
+    // Before, a toe moving forward as it rose cut up to 14 mm into a 5 cm edge 2 cm ahead (E0508).
+    let clearance = compiler::footstep::FootstepParams::from_model(model()).clearance;
     let mut failures = Vec::new();
     for rise in [0.02, 0.03, 0.04, model().config.reach.step_height] {
-        let fx = terrain_walk(&[(0.20, rise), (0.40, rise)], tab1);
-        let platform = move |x: f64, _y: f64| if x >= edge { rise } else { 0.0 };
-        if let Err(d) = compile_plan(&fx.db, model(), &fx.mission, &fx.plan, &platform, &CompileOptions::default()) {
-            failures.push(format!("{rise} m up: {:?}", d.iter().map(|d| &d.message).collect::<Vec<_>>()));
+        for (gap, near) in [(planner_gap(), false), (0.015, true), (clearance, true)] {
+            if let Err(d) = swing_up(rise, gap, near) {
+                failures.push(format!(
+                    "{rise} m up, edge {gap} m ahead: {:?}",
+                    d.iter().map(|d| &d.message).collect::<Vec<_>>()
+                ));
+            }
         }
     }
     assert!(failures.is_empty(), "swings up rejected:\n{}", failures.join("\n"));
+    // Unmarked, the shorter rise cuts into the closest edge.
+    let unmarked = swing_up(model().config.reach.step_height, clearance, false).err().unwrap_or_default();
+    assert!(
+        unmarked.iter().any(|d| d.code == "E0508"),
+        "{:?}",
+        unmarked.iter().map(|d| &d.message).collect::<Vec<_>>()
+    );
 }

@@ -129,7 +129,7 @@ fn the_gait_turns_the_sole_in_step_with_the_ankle() {
     let turn = 30f64.to_radians();
     let at = |foot, x: f64, y: f64, yaw: f64| Foothold { foot, x, y, z: 0.0, yaw };
     let step = |to: Foothold, obstacle_height: f64| PlannedAction {
-        action: Action::Step { to, obstacle_height },
+        action: Action::Step { to, obstacle_height, edge_near_lift_off: false },
         statement: 0,
     };
     let plan = MotionPlan {
@@ -212,7 +212,10 @@ fn every_swing_the_gait_sweeps_over_a_post_is_refused() {
         let obstacle_height = if case % 2 == 0 { 0.0 } else { 0.02 };
         let plan = MotionPlan {
             start: [g, support],
-            actions: vec![PlannedAction { action: Action::Step { to: n, obstacle_height }, statement: 0 }],
+            actions: vec![PlannedAction {
+                action: Action::Step { to: n, obstacle_height, edge_near_lift_off: false },
+                statement: 0,
+            }],
             navigation: vec![],
         };
         let tl = build(&plan, &[&default_gait()], &sole, dt).unwrap();

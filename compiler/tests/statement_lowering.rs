@@ -203,3 +203,29 @@ fn sideways_motions_keep_to_the_widest_placement_and_go_the_whole_way() {
         assert!((mid[0] - moved[0]).hypot(mid[1] - moved[1]) < 1e-9, "{motion:?}: moved to {mid:?}, not {moved:?}");
     }
 }
+
+/// A step whose foot lifts off within `EDGE_NEAR_LIFT_OFF` of something higher says so, for the
+/// gait to lift it longer before it moves; one further away does not.
+#[test]
+fn a_lift_off_next_to_a_higher_edge_is_marked() {
+    let params = FootstepParams::from_model(&compiler::robot::Model::thbip2().unwrap());
+    let toe = params.sole_toe;
+    // Feet side by side at x = 1 m facing +x (toes mid-cell, at 1.085 m), a 4 cm platform from
+    // `edge` on (a cell boundary); a side step along it.
+    let first_step_near_edge = |gap: f64| {
+        let edge = 1.0 + toe + gap;
+        let platform = Feature {
+            kind: FeatureKind::Platform { center: [edge + 0.5, 1.0], size: [1.0, 1.0], yaw: 0.0, height: RISE },
+            span: Default::default(),
+        };
+        let decl = map_decl("room", [3.0, 2.0], 0.01, vec![platform]);
+        let map = GridMap::from_decl(&decl, &|p| std::fs::read(p)).unwrap();
+        let m = mission(Some(decl), Pose2 { x: 1.0, y: 1.0, yaw: 0.0 }, vec![Motion::Sidestep { distance: 0.05 }]);
+        let out = plan_mission_detailed(&m, &map, &params, &PlanOptions::default());
+        assert!(out.diagnostics.is_empty(), "gap {gap}: {:?}", out.diagnostics);
+        let Action::Step { edge_near_lift_off, .. } = out.plan.actions[0].action else { panic!("a step first") };
+        edge_near_lift_off
+    };
+    assert!(first_step_near_edge(0.015), "an edge 1.5 cm ahead of the toes is near");
+    assert!(!first_step_near_edge(0.045), "one 4.5 cm ahead is not");
+}

@@ -14,7 +14,7 @@ use super::navigate::{NavOutcome, navigate};
 use super::params::{FootstepParams, PlanOptions};
 use super::search::wrap;
 use super::validity::{Reject, SoleRect, foothold_height, soles_too_close, swing_clearance_swept};
-use crate::plan::{Action, Foothold, MotionPlan, PlannedAction};
+use crate::plan::{Action, EDGE_NEAR_LIFT_OFF, Foothold, MotionPlan, PlannedAction};
 use crate::world::GridMap;
 use crate::world::terrain::Terrain;
 use language::ir::{Foot, Mission, Motion, Statement};
@@ -166,6 +166,13 @@ enum StepError {
 
 /// Check a step of `foot` to `(x, y, yaw)` from the current stance: a valid foothold, the soles
 /// apart, the rise, the swing, and the placement inside the reachable area of the model.
+/// Whether something higher than `f`'s surface lies within [`EDGE_NEAR_LIFT_OFF`] of its sole:
+/// the foothold check with that margin instead of the planner's clearance refuses it.
+fn edge_near(ctx: &Ctx, f: &Foothold) -> bool {
+    let wide = FootstepParams { clearance: ctx.params.clearance.max(EDGE_NEAR_LIFT_OFF), ..ctx.params.clone() };
+    foothold_height(ctx.terrain, &wide, f.foot, f.x, f.y, f.yaw).is_err()
+}
+
 fn check_step(
     ctx: &Ctx,
     stance: &[Foothold; 2],
@@ -271,12 +278,8 @@ impl Lowering<'_> {
                     self.index,
                     self.span,
                 );
-                for (hold, high) in &nav.steps {
-                    self.stance[idx(hold.foot)] = *hold;
-                    self.out.plan.actions.push(PlannedAction {
-                        action: Action::Step { to: *hold, obstacle_height: *high },
-                        statement: self.index,
-                    });
+                for &(hold, high) in &nav.steps {
+                    self.record_step(hold, high);
                 }
                 self.out.plan.navigation.push(nav.report.clone());
                 let failure = nav.failure.clone();
@@ -289,12 +292,21 @@ impl Lowering<'_> {
         }
     }
 
+    /// Record a checked step of `to.foot` to `to`, whose swing's highest terrain is `high`.
+    fn record_step(&mut self, to: Foothold, high: f64) {
+        let from = std::mem::replace(&mut self.stance[idx(to.foot)], to);
+        let edge_near_lift_off = edge_near(self.ctx, &from);
+        self.out.plan.actions.push(PlannedAction {
+            action: Action::Step { to, obstacle_height: high, edge_near_lift_off },
+            statement: self.index,
+        });
+    }
+
     /// Make a step (checked) and record it.
     fn step(&mut self, what: &str, foot: Foot, target: (f64, f64, f64)) -> Result<(), Diagnostic> {
         match check_step(self.ctx, self.stance, foot, target.0, target.1, target.2) {
             Ok((hold, high)) => {
-                self.stance[idx(foot)] = hold;
-                self.out.plan.actions.push(PlannedAction { action: Action::Step { to: hold, obstacle_height: high }, statement: self.index });
+                self.record_step(hold, high);
                 Ok(())
             }
             Err(StepError::Map(r)) => {

@@ -429,6 +429,10 @@ const STEP_DOWN_DESCENT: f64 = 0.2;
 /// rises on. A tenth holds the lifted foot behind the hip long enough to fold the trailing leg
 /// past the ankle's dorsiflexion (navigate_platforms.walk, E0501).
 const STEP_UP_RISE: f64 = 0.05;
+/// The same when the planner reports an edge within 2 cm of the lift-off sole
+/// ([`crate::plan::EDGE_NEAR_LIFT_OFF`]; it keeps 1 cm): a tenth clears a 5 cm edge 1 cm ahead of
+/// the toe, a twentieth cut 11 mm into it.
+const STEP_UP_RISE_NEAR_EDGE: f64 = 0.10;
 
 /// Normalised swing time at which the swing foot reaches its apex height (the apex is held until
 /// 1 − `APEX_START`); the toe-down pitch peaks there.
@@ -561,7 +565,7 @@ pub fn build(plan: &MotionPlan, gaits: &[&Gait], sole: &SoleGeometry, dt: f64) -
                     zmp_knots.push((t, mid(&current)));
                 }
             }
-            Action::Step { to, obstacle_height } => {
+            Action::Step { to, obstacle_height, edge_near_lift_off } => {
                 if !(ss > 0.0 && ds > 0.0) || (g.single_support + g.double_support - g.cycle).abs() > 1e-6 {
                     errors.push(TimingError {
                         statement: pa.statement,
@@ -685,7 +689,11 @@ pub fn build(plan: &MotionPlan, gaits: &[&Gait], sole: &SoleGeometry, dt: f64) -
                 // foothold before it comes down.
                 let hold = if *obstacle_height > from.z.max(to.z) + 1e-3 { OBSTACLE_RISE * tt } else { 0.0 };
                 let descent = if stepping_down { STEP_DOWN_DESCENT * tt } else { 0.0 };
-                let ascent = if stepping_up { STEP_UP_RISE * tt } else { 0.0 };
+                let ascent = match (stepping_up, edge_near_lift_off) {
+                    (false, _) => 0.0,
+                    (true, false) => STEP_UP_RISE * tt,
+                    (true, true) => STEP_UP_RISE_NEAR_EDGE * tt,
+                };
                 let (t_go, t_stop) = (t_lift + hold.max(ascent), t_land - hold.max(descent));
                 let path = [
                     Curve::rest_through(&[(t_go, lift_ankle[0]), (t_stop, land_ankle[0])]),
@@ -1088,8 +1096,12 @@ mod tests {
         let start = [foothold(Foot::Left, 0.0, 0.05, 0.0), foothold(Foot::Right, 0.0, -0.05, 0.0)];
         let up = foothold(Foot::Left, 0.17, 0.05, 0.04);
         let steps = vec![
-            Action::Step { to: up, obstacle_height: 0.04 },
-            Action::Step { to: foothold(Foot::Right, 0.35, -0.05, 0.08), obstacle_height: 0.08 },
+            Action::Step { to: up, obstacle_height: 0.04, edge_near_lift_off: false },
+            Action::Step {
+                to: foothold(Foot::Right, 0.35, -0.05, 0.08),
+                obstacle_height: 0.08,
+                edge_near_lift_off: false,
+            },
         ];
         let tl = build_one(start, steps.clone(), SoleMode::Level).expect("timeline");
         // The right foot lifts off flat from 17 cm behind: the ZMP reaches the left sole

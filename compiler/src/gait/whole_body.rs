@@ -819,7 +819,11 @@ mod tests {
             .map(|i| {
                 let f = if i % 2 == 0 { Foot::Left } else { Foot::Right };
                 PlannedAction {
-                    action: Action::Step { to: foot(f, 0.16 * (i + 1) as f64), obstacle_height: 0.0 },
+                    action: Action::Step {
+                        to: foot(f, 0.16 * (i + 1) as f64),
+                        obstacle_height: 0.0,
+                        edge_near_lift_off: false,
+                    },
                     statement: 0,
                 }
             })

@@ -193,7 +193,7 @@ pub fn check_plan(
         check_foothold(map, p, h).map_err(|e| format!("start: {e}"))?;
     }
     for (n, a) in plan.actions.iter().enumerate() {
-        let Action::Step { to, obstacle_height } = a.action else { continue };
+        let Action::Step { to, obstacle_height, .. } = a.action else { continue };
         let i = if to.foot == Foot::Left { 0 } else { 1 };
         let (from, support) = (stance[i], stance[1 - i]);
         let ctx = |e: String| format!("step {n} ({:?} to {:.3},{:.3}): {e}", to.foot, to.x, to.y);

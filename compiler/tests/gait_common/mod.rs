@@ -68,7 +68,11 @@ pub fn straight_walk(steps: usize, step: f64, gait: impl Fn(Span) -> Gait) -> Fi
         x[fi] = target;
         let y = if foot == Foot::Left { half } else { -half };
         actions.push(PlannedAction {
-            action: Action::Step { to: Foothold { foot, x: target, y, z: 0.0, yaw: 0.0 }, obstacle_height: 0.0 },
+            action: Action::Step {
+                to: Foothold { foot, x: target, y, z: 0.0, yaw: 0.0 },
+                obstacle_height: 0.0,
+                edge_near_lift_off: false,
+            },
             statement: 0,
         });
     }
@@ -78,7 +82,11 @@ pub fn straight_walk(steps: usize, step: f64, gait: impl Fn(Span) -> Gait) -> Fi
     let foot = if trail == 0 { Foot::Left } else { Foot::Right };
     let y = if foot == Foot::Left { half } else { -half };
     actions.push(PlannedAction {
-        action: Action::Step { to: Foothold { foot, x: x[lead], y, z: 0.0, yaw: 0.0 }, obstacle_height: 0.0 },
+        action: Action::Step {
+            to: Foothold { foot, x: x[lead], y, z: 0.0, yaw: 0.0 },
+            obstacle_height: 0.0,
+            edge_near_lift_off: false,
+        },
         statement: 0,
     });
     actions.push(PlannedAction { action: Action::Stand { duration: 1.0 }, statement: 1 });
@@ -99,7 +107,10 @@ pub fn terrain_walk(footholds: &[(f64, f64)], gait: impl Fn(Span) -> Gait) -> Fi
         let y = if foot == Foot::Left { half } else { -half };
         let to = Foothold { foot, x, y, z, yaw: 0.0 };
         let obstacle_height = current[i].z.max(z);
-        actions.push(PlannedAction { action: Action::Step { to, obstacle_height }, statement: 0 });
+        actions.push(PlannedAction {
+            action: Action::Step { to, obstacle_height, edge_near_lift_off: false },
+            statement: 0,
+        });
         current[i] = to;
     };
     for (i, &(x, z)) in footholds.iter().enumerate() {
