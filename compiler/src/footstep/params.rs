@@ -31,8 +31,8 @@ pub struct FootstepParams {
     /// Smallest gap between the two soles.
     pub foot_gap: f64,
     /// How far beyond the flat sole, along the foot, the swinging sole reaches when the gait
-    /// pitches it (ankle height × sine of the largest swing pitch): the swing check sweeps a sole
-    /// this much longer at heel and toe.
+    /// pitches it ([`crate::gait::timeline::pitched_sole_reach`] at the largest swing pitch): the
+    /// swing check sweeps a sole this much longer at heel and toe.
     pub swing_pitch_reach: f64,
 }
 
@@ -43,7 +43,7 @@ impl Default for FootstepParams {
     /// THBIP-II figures until a robot config is supplied: a 0.12 m × 0.07 m sole centred on the
     /// ankle, 0.04 m step height, 0.03 m step-over height, 0.10 m stance.
     fn default() -> FootstepParams {
-        FootstepParams {
+        let mut p = FootstepParams {
             sole_heel: 0.06,
             sole_toe: 0.06,
             sole_inner: 0.035,
@@ -56,8 +56,14 @@ impl Default for FootstepParams {
             clearance: 0.01,
             flatness: 0.005,
             foot_gap: 0.01,
-            swing_pitch_reach: THBIP2_ANKLE_HEIGHT * crate::gait::timeline::MAX_SWING_PITCH.sin(),
-        }
+            swing_pitch_reach: 0.0,
+        };
+        p.swing_pitch_reach = crate::gait::timeline::pitched_sole_reach(
+            crate::gait::timeline::MAX_SWING_PITCH,
+            THBIP2_ANKLE_HEIGHT,
+            p.sole_heel.min(p.sole_toe),
+        );
+        p
     }
 }
 
@@ -90,7 +96,11 @@ impl FootstepParams {
             max_step_length,
             max_step_width,
             foot_gap: (min_foot_separation - inner * 2.0).max(d.foot_gap),
-            swing_pitch_reach: ankle_height * crate::gait::timeline::MAX_SWING_PITCH.sin(),
+            swing_pitch_reach: crate::gait::timeline::pitched_sole_reach(
+                crate::gait::timeline::MAX_SWING_PITCH,
+                ankle_height,
+                heel.min(toe),
+            ),
             ..d
         }
     }

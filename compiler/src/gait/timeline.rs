@@ -406,10 +406,22 @@ const TAB1_TRAIL: f64 = 0.16;
 /// would ask the ankle for more dorsiflexion than it has (THBIP-II: 1.0 rad) in the walking crouch.
 const SWING_TOE_DOWN: f64 = 0.35;
 
-/// The largest pitch (rad, either way) a sole takes in flight: the early-swing toe-down (heel
-/// strike pitches it at most 0.15 rad, toe-off at most 0.30, a toe-first landing 0.2). The footstep planner's swing check
-/// sweeps a sole lengthened by the ankle height × its sine.
-pub const MAX_SWING_PITCH: f64 = SWING_TOE_DOWN;
+/// The largest pitch (rad, either way) a sole takes in flight: the early-swing toe-down, whose C²
+/// spline peaks past its 0.35 rad knot (up to 0.411 rad in the examples; heel strike pitches
+/// the sole at most 0.15 rad, toe-off at most 0.30, a toe-first landing 0.2). Each swing is held
+/// to it (a shallower toe-down where the spline would pass it). The footstep planner's swing
+/// check sweeps a sole lengthened by [`pitched_sole_reach`] at this pitch.
+pub const MAX_SWING_PITCH: f64 = 0.42;
+
+/// How far (m) the footprint of a sole pitched by at most `max_pitch` (rad, either way) reaches
+/// beyond the flat sole's heel or toe, the ankle `ankle_height` above the sole and its shorter
+/// end `shorter_end` from the ankle: pitching rotates the sole about the ankle, so the end that
+/// rises swings out by `ankle_height · sin p − end · (1 − cos p)` (largest at tan p =
+/// ankle_height / end) and the end that dips comes in.
+pub fn pitched_sole_reach(max_pitch: f64, ankle_height: f64, shorter_end: f64) -> f64 {
+    let p = max_pitch.abs().min((ankle_height / shorter_end).atan());
+    ankle_height * p.sin() - shorter_end * (1.0 - p.cos())
+}
 
 /// Touchdown sole pitch (rad, toe down) of a foot stepping down with heel-toe soles: it lands toe
 /// first and rolls flat over the first third of the double support. The toe reaches the lower
@@ -736,9 +748,12 @@ pub fn build(plan: &MotionPlan, gaits: &[&Gait], sole: &SoleGeometry, dt: f64) -
                         path[2].eval(t).p - drop >= from.z - 1e-4
                     })
                 };
+                let within_max = |curve: &Curve| {
+                    (0..=40).all(|i| curve.eval(t_lift + tt * i as f64 / 40.0).p.abs() <= MAX_SWING_PITCH)
+                };
                 let mut toe_down = swing_toe;
                 let mut pitch_swing = swing_pitch(toe_down);
-                while toe_down > toe_pitch && !toe_clear(&pitch_swing) {
+                while toe_down > toe_pitch && !(toe_clear(&pitch_swing) && within_max(&pitch_swing)) {
                     toe_down = (toe_down - 0.02).max(toe_pitch);
                     pitch_swing = swing_pitch(toe_down);
                 }
@@ -1065,6 +1080,33 @@ mod tests {
     use crate::plan::PlannedAction;
 
     const SOLE: SoleGeometry = SoleGeometry { heel: 0.045, toe: 0.085, inner: 0.03, outer: 0.045, ankle_height: 0.035 };
+
+    #[test]
+    fn a_pitched_sole_reaches_no_further_than_the_planner_sweeps() {
+        let reach = pitched_sole_reach(MAX_SWING_PITCH, SOLE.ankle_height, SOLE.heel.min(SOLE.toe));
+        let mut furthest: f64 = 0.0;
+        for i in -100..=100 {
+            let pitch = MAX_SWING_PITCH * i as f64 / 100.0;
+            let f = FootState {
+                ankle: [0.0, 0.0, SOLE.ankle_height],
+                yaw: 0.0,
+                pitch,
+                roll: 0.0,
+                contact: Contact::Air,
+                foothold: foothold(Foot::Left, 0.0, 0.0, 0.0),
+            };
+            for c in crate::verify::sole_corners(&f, Foot::Left, &SOLE) {
+                let beyond = (c[0] - SOLE.toe).max(-SOLE.heel - c[0]);
+                assert!(
+                    beyond <= reach + 1e-12,
+                    "pitch {pitch}: corner {c:?} {beyond} m beyond the sole, sweep {reach}"
+                );
+                furthest = furthest.max(beyond);
+            }
+        }
+        // Tight: THBIP-II's heel swings out 10.4 mm at 0.42 rad toe down.
+        assert!(furthest > reach - 1e-4 && (reach - 0.0104).abs() < 1e-4, "furthest {furthest}, reach {reach}");
+    }
 
     fn foothold(foot: Foot, x: f64, y: f64, z: f64) -> Foothold {
         Foothold { foot, x, y, z, yaw: 0.0 }
