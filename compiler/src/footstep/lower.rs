@@ -164,8 +164,6 @@ enum StepError {
     Reach { x: f64, y: f64, yaw: f64 },
 }
 
-/// Check a step of `foot` to `(x, y, yaw)` from the current stance: a valid foothold, the soles
-/// apart, the rise, the swing, and the placement inside the reachable area of the model.
 /// Whether something higher than `f`'s surface lies within [`EDGE_NEAR_LIFT_OFF`] of its sole:
 /// the foothold check with that margin instead of the planner's clearance refuses it.
 fn edge_near(ctx: &Ctx, f: &Foothold) -> bool {
@@ -173,6 +171,8 @@ fn edge_near(ctx: &Ctx, f: &Foothold) -> bool {
     foothold_height(ctx.terrain, &wide, f.foot, f.x, f.y, f.yaw).is_err()
 }
 
+/// Check a step of `foot` to `(x, y, yaw)` from the current stance: a valid foothold, the soles
+/// apart, the rise, the swing, and the placement inside the reachable area of the model.
 fn check_step(
     ctx: &Ctx,
     stance: &[Foothold; 2],

@@ -436,14 +436,13 @@ const TOE_LANDING: f64 = 0.2;
 const STEP_DOWN_DESCENT: f64 = 0.2;
 
 /// Fraction of a step up's swing at its start in which the foot only rises, before it moves
-/// forward: the edge may be as close ahead of the lift-off toe as the planner's clearance margin
-/// plus a cell (2 cm on a 1 cm map), and a toe moving forward as it rose cut into it from 3 cm
-/// rises on. A tenth holds the lifted foot behind the hip long enough to fold the trailing leg
-/// past the ankle's dorsiflexion (navigate_platforms.walk, E0501).
+/// forward: a toe moving forward as it rose cut into an edge 2 cm ahead of it from 3 cm rises on.
+/// A tenth for every step up holds the lifted foot behind the hip long enough to fold the
+/// trailing leg past the ankle's dorsiflexion (navigate_platforms.walk, E0501).
 const STEP_UP_RISE: f64 = 0.05;
-/// The same when the planner reports an edge within 2 cm of the lift-off sole
-/// ([`crate::plan::EDGE_NEAR_LIFT_OFF`]; it keeps 1 cm): a tenth clears a 5 cm edge 1 cm ahead of
-/// the toe, a twentieth cut 11 mm into it.
+/// The same when the planner marks an edge within 2 cm of the lift-off sole
+/// ([`crate::plan::EDGE_NEAR_LIFT_OFF`]; it keeps its 1 cm clearance): a tenth clears a 5 cm edge
+/// 1 cm ahead of the toe, a twentieth cut 11 mm into it.
 const STEP_UP_RISE_NEAR_EDGE: f64 = 0.10;
 
 /// Normalised swing time at which the swing foot reaches its apex height (the apex is held until
