@@ -175,14 +175,14 @@ fn a_swing_clears_a_strip_just_ahead_of_the_lift_off_toe_or_behind_the_landing_h
     }
 }
 
-/// Off a platform as high as the robot's step height: two steps on it, the lead foot down onto
-/// the floor `step` m ahead, the trailing foot beside it. The platform's edge is as close behind
-/// the landing heel as the planner lets it come (its clearance margin plus a cell).
+/// Off a platform `rise` high: two steps on it, the lead foot down onto the floor `step` m ahead,
+/// the trailing foot beside it. The platform's edge is as close behind the landing heel as the
+/// planner lets it come (its clearance margin).
 fn step_off(rise: f64, step: f64, sole_mode: language::ir::SoleMode) -> Result<Compiled, Vec<language::Diagnostic>> {
     let sole = &model().config.sole;
     let last_on = 0.16;
     let landing = last_on + step;
-    let edge = landing - sole.heel - planner_gap();
+    let edge = landing - sole.heel - compiler::footstep::FootstepParams::from_model(model()).clearance;
     let mut fx = terrain_walk(&[(0.08, rise), (last_on, rise), (landing, 0.0)], |span| language::ir::Gait {
         sole_mode,
         ..tab1(span)
@@ -199,7 +199,7 @@ fn a_step_down_of_the_full_step_height_clears_the_edge_with_either_sole() {
     use language::ir::SoleMode;
     // The foot moves over its foothold before it comes down (`STEP_DOWN_DESCENT`) and, with
     // heel-toe soles, lands toe first (`TOE_LANDING`). Before, coming down as it moved, the lead
-    // heel cut into a 4.5 cm platform's edge 2 cm behind it (E0508), and from 4.6 cm on the
+    // heel cut into a 4.5 cm platform's edge 2 cm behind it (E0508; 1 cm here), and from 4.6 cm on the
     // trailing swing folded its leg past the ankle's dorsiflexion (E0501). Level soles cannot land
     // toe first: a 0.20 m step down verifies from 4 cm (from 4.5 cm the trailing ankle, flat on
     // the platform while the lead leg reaches down, needs more than its 1.0 rad).
