@@ -115,19 +115,32 @@ pub fn worker_threads(requested: usize) -> usize {
     if requested > 0 { requested } else { std::thread::available_parallelism().map_or(1, |p| p.get().min(2)) }
 }
 
-/// Fills `out[k] = f(k, data)` for every sample, on `threads` threads over contiguous chunks,
-/// each with its own [`Data`]. Samples are independent, so the output is the same for any thread
-/// count; an error is the one of the first failing sample.
+/// Fills `out[k] = f(k, data)` for every sample (see [`par_each`]).
 fn par_fill<T: Send, E: Send>(
     model: &Model,
     out: &mut [T],
     threads: usize,
     f: &(dyn Fn(usize, &mut Data) -> Result<T, E> + Sync),
 ) -> Result<(), E> {
+    par_each(model, out, threads, &|k, o, data| {
+        *o = f(k, data)?;
+        Ok(())
+    })
+}
+
+/// Runs `f(k, &mut out[k], data)` for every sample, on `threads` threads over contiguous chunks,
+/// each with its own [`Data`]. Samples are independent, so the output is the same for any thread
+/// count; an error is the one of the first failing sample.
+fn par_each<T: Send, E: Send>(
+    model: &Model,
+    out: &mut [T],
+    threads: usize,
+    f: &(dyn Fn(usize, &mut T, &mut Data) -> Result<(), E> + Sync),
+) -> Result<(), E> {
     let run = |start: usize, out: &mut [T]| -> Result<(), E> {
         let mut data = Data::new(model);
         for (i, o) in out.iter_mut().enumerate() {
-            *o = f(start + i, &mut data)?;
+            f(start + i, o, &mut data)?;
         }
         Ok(())
     };
@@ -149,14 +162,6 @@ fn par_fill<T: Send, E: Send>(
         }
         result
     })
-}
-
-/// One sample's full Newton–Euler results.
-#[derive(Clone, Copy)]
-struct SampleDynamics {
-    zmp: [f64; 2],
-    com: Vector3<f64>,
-    support: Result<SupportDynamics, ContactError>,
 }
 
 /// Central differences with the ends clamped (`x_{-1} = x_0`, `x_n = x_{n-1}`):
@@ -196,8 +201,8 @@ pub fn generate(model: &Model, tl: &Timeline, options: &WholeBodyOptions) -> Res
     let feet: Vec<[FootState; 2]> = (0..n).map(|k| tl.feet(tl.time(k))).collect();
     let mut m = Motion {
         dt,
-        base: Vec::with_capacity(n),
-        q: Vec::with_capacity(n),
+        base: vec![Isometry3::identity(); n],
+        q: vec![[0.0; NQ]; n],
         base_vel: vec![[Vector3::zeros(); 2]; n],
         base_acc: vec![[Vector3::zeros(); 2]; n],
         qd: vec![[0.0; NQ]; n],
@@ -209,7 +214,7 @@ pub fn generate(model: &Model, tl: &Timeline, options: &WholeBodyOptions) -> Res
         feet: Vec::new(),
         tracking_history: Vec::new(),
         coarse_history: Vec::new(),
-        dynamics: Vec::new(),
+        dynamics: vec![Err(ContactError::NoVerticalLoad { fz: 0.0 }); n],
     };
     // Pelvis yaw: mean of the feet's yaws, unwrapped along the motion.
     let threads = worker_threads(options.threads);
@@ -217,16 +222,6 @@ pub fn generate(model: &Model, tl: &Timeline, options: &WholeBodyOptions) -> Res
     let arms: Vec<bool> = (0..n).map(|k| (options.arm_swing)(k)).collect();
     // Support of each sample, as the verifier takes it (the phase at `k · dt`).
     let supports: Vec<crate::bundle::Support> = (0..n).map(|k| tl.phases[tl.phase_at(k as f64 * dt)].support).collect();
-    // Per-pass outputs, reused across passes.
-    let mut pose_out: Vec<(Isometry3<f64>, [f64; NQ])> = vec![(Isometry3::identity(), [0.0; NQ]); n];
-    let mut dyn_out = vec![
-        SampleDynamics {
-            zmp: [0.0; 2],
-            com: Vector3::zeros(),
-            support: Err(ContactError::NoVerticalLoad { fz: 0.0 })
-        };
-        n
-    ];
     let mut yaw = Vec::with_capacity(n);
     let mut prev = 0.0;
     for (k, f) in feet.iter().enumerate() {
@@ -376,33 +371,36 @@ pub fn generate(model: &Model, tl: &Timeline, options: &WholeBodyOptions) -> Res
     let mut snapshot: Option<Motion> = None;
     for pass in 0..=MAX_CORRECTIONS {
         {
+            // Written in place: the pose of each sample straight into the motion's streams.
             let (cxr, cyr) = (&corr_x, &corr_y);
-            par_fill(model, &mut pose_out, threads, &|k, _| pose_at(k, cxr, cyr))?;
+            let mut poses: Vec<_> = m.base.iter_mut().zip(m.q.iter_mut()).collect();
+            par_each(model, &mut poses, threads, &|k, (base, q), _| {
+                (**base, **q) = pose_at(k, cxr, cyr)?;
+                Ok(())
+            })?;
         }
-        m.base.clear();
-        m.q.clear();
-        m.base.extend(pose_out.iter().map(|p| p.0));
-        m.q.extend(pose_out.iter().map(|p| p.1));
         differentiate(&mut m, &yaw);
         let mut worst: f64 = 0.0;
-        let mm = &m;
-        par_fill(model, &mut dyn_out, threads, &|k, data| -> Result<_, ()> {
-            let cfg = mm.config(k);
-            robot::rnea(model, data, &cfg, &mm.velocity(k), &mm.acceleration(k));
-            let surface = support_surface(&feet[k]);
-            let com = data.com_total;
-            // No vertical load cannot happen while walking (|a_z| ≪ g); fall back to the CoM projection.
-            let zmp =
-                robot::zmp_of_wrench(model, &data.wrenches.external, surface).map_or([com.x, com.y], |p| [p.x, p.y]);
-            let support = robot::support_wrenches(model, data, supports[k], surface).copied();
-            Ok(SampleDynamics { zmp, com, support })
-        })
-        .expect("infallible");
-        m.dynamics.clear();
-        for (k, d) in dyn_out.iter().enumerate() {
-            m.zmp[k] = d.zmp;
-            m.com[k] = d.com;
-            m.dynamics.push(d.support);
+        {
+            // The dynamics streams are taken out while the pass reads the motion, and written in place.
+            let (mut zmp, mut com, mut dynamics) =
+                (std::mem::take(&mut m.zmp), std::mem::take(&mut m.com), std::mem::take(&mut m.dynamics));
+            let mut out: Vec<_> = zmp.iter_mut().zip(com.iter_mut()).zip(dynamics.iter_mut()).collect();
+            let mm = &m;
+            par_each(model, &mut out, threads, &|k, ((zmp, com), dynamics), data| -> Result<_, ()> {
+                robot::rnea(model, data, &mm.config(k), &mm.velocity(k), &mm.acceleration(k));
+                let surface = support_surface(&feet[k]);
+                let c = data.com_total;
+                // No vertical load cannot happen while walking (|a_z| ≪ g); fall back to the CoM projection.
+                **zmp =
+                    robot::zmp_of_wrench(model, &data.wrenches.external, surface).map_or([c.x, c.y], |p| [p.x, p.y]);
+                **com = c;
+                **dynamics = robot::support_wrenches(model, data, supports[k], surface).copied();
+                Ok(())
+            })
+            .expect("infallible");
+            drop(out);
+            (m.zmp, m.com, m.dynamics) = (zmp, com, dynamics);
         }
         for k in 0..n {
             let zmp = m.zmp[k];
