@@ -395,6 +395,9 @@ fn level_zmp_travel(sole: &SoleGeometry) -> f64 {
     (half_length - half_width).max(0.0)
 }
 
+/// Height change (m) below which a step counts as level (heel strike, no step-up or step-down shaping).
+const LEVEL_STEP: f64 = 0.01;
+
 /// Sole lift (m) above the surface it leaves of a foot stepping down (at most the gait's foot lift).
 const STEP_DOWN_LIFT: f64 = 0.015;
 
@@ -596,7 +599,8 @@ pub fn build(plan: &MotionPlan, gaits: &[&Gait], sole: &SoleGeometry, dt: f64) -
                 // Advance of the step along the stance heading.
                 let (sy, cy) = stance.yaw.sin_cos();
                 let advance = (to.x - from.x) * cy + (to.y - from.y) * sy;
-                let level_step = (to.z - from.z).abs() < 0.01;
+                let level_step = (to.z - from.z).abs() < LEVEL_STEP;
+                let (stepping_up, stepping_down) = (to.z > from.z + LEVEL_STEP, to.z < from.z - LEVEL_STEP);
                 let pitch = if level_step { roll_pitch(advance, g.sole_mode) } else { 0.0 };
                 let trail = -((from.x - stance.x) * cy + (from.y - stance.y) * sy);
                 // Toe-off also onto or off a platform (the toe pivots on the floor it leaves); heel
@@ -618,7 +622,6 @@ pub fn build(plan: &MotionPlan, gaits: &[&Gait], sole: &SoleGeometry, dt: f64) -
                     Some(Action::Step { to: n, .. }) if n.foot == swing
                 );
                 let heel_pitch = if next_same_foot { 0.0 } else { pitch };
-                let (stepping_up, stepping_down) = (to.z > from.z + 0.01, to.z < from.z - 0.01);
                 // Sole pitch at touchdown (> 0: toe first, < 0: heel first).
                 let landing_pitch = if stepping_down && g.sole_mode == SoleMode::HeelToe && !next_same_foot {
                     TOE_LANDING
