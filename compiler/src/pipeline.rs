@@ -4,13 +4,13 @@
 use crate::bundle::{
     Bundle, FootstepRecord, Header, PhaseRecord, Provenance, Samples, SourceRef, StatementSummary, sha256_hex,
 };
-use crate::gait::timeline::{self, PhaseKind, SoleGeometry, Timeline, TimingErrorKind};
+use crate::gait::timeline::{self, PhaseKind, SoleGeometry, SwingRecord, Timeline, TimingErrorKind};
 use crate::gait::whole_body::{self, Motion, WholeBodyOptions};
-use crate::plan::{Foot, MotionPlan};
+use crate::plan::{AvoidedStep, Foot, MotionPlan};
 use crate::robot::{JOINT_NAMES, Model};
 use crate::verify::{self, Report, bus::CycleSchedule, codes};
 use crate::world::GridMap;
-use language::ir::{Gait, Mission};
+use language::ir::{Gait, Mission, Motion as IrMotion};
 use language::{Diagnostic, SourceDb, Span};
 use std::path::Path;
 
@@ -48,8 +48,72 @@ pub fn compile(db: &SourceDb, mission: &Mission, options: &CompileOptions) -> Re
         None => GridMap::flat(),
     };
     let params = crate::footstep::FootstepParams::from_model(&model);
-    let plan = crate::footstep::plan_mission(mission, &map, &params, &crate::footstep::PlanOptions::default())?;
-    compile_plan(db, &model, mission, &plan, &|x, y| map.height_at(x, y), options)
+    let terrain = |x: f64, y: f64| map.height_at(x, y);
+    // The planner's transition model only bounds what the legs can do; where the gait or the
+    // verifier rejects a `navigate`'s swing, plan again without it (and without every swing
+    // that asks more of the legs), at most MAX_REPLANS times.
+    let mut plan_options = crate::footstep::PlanOptions::default();
+    let mut rejected: Option<Vec<Diagnostic>> = None;
+    for replans in 0.. {
+        let plan = match crate::footstep::plan_mission(mission, &map, &params, &plan_options) {
+            Ok(plan) => plan,
+            // No plan without the swings the gait rejected: the gait's diagnostics say why.
+            Err(diags) => return Err(rejected.map_or(diags, |d| gave_up(d, replans, "no other plan was found"))),
+        };
+        match compile_plan_detailed(db, &model, mission, &plan, &terrain, options) {
+            Ok(c) => return Ok(c),
+            Err(r) if !r.swings.is_empty() && replans < MAX_REPLANS => {
+                plan_options.avoid.extend(r.swings);
+                rejected = Some(r.diagnostics);
+            }
+            Err(r) if replans == 0 => return Err(r.diagnostics),
+            Err(r) => return Err(gave_up(r.diagnostics, replans, "the new plans failed too")),
+        }
+    }
+    unreachable!("the loop returns")
+}
+
+/// How many times a mission is planned again without the `navigate` swings the gait rejected
+/// before its diagnostics stand.
+pub const MAX_REPLANS: usize = 6;
+
+/// The gait's diagnostics, with a note on the `replans` plans tried without its rejected swings.
+fn gave_up(diags: Vec<Diagnostic>, replans: usize, why: &str) -> Vec<Diagnostic> {
+    let note = format!("planned {replans} more time(s) without the swings the gait could not walk; {why}");
+    diags
+        .into_iter()
+        .map(|mut d| {
+            if d.is_error() {
+                d.help = Some(d.help.map_or(note.clone(), |h| format!("{h} ({note})")));
+            }
+            d
+        })
+        .collect()
+}
+
+/// Why the gait or the verifier rejected a plan: the diagnostics, and the `navigate` swings at
+/// the times of the errors, which a new plan may leave out.
+struct Rejection {
+    diagnostics: Vec<Diagnostic>,
+    swings: Vec<AvoidedStep>,
+}
+
+/// The `navigate` swings behind a failure at time `t` (s): the swing in the air at `t`, or both
+/// whose double support it is, and the swing before each, which set up the stance it starts from
+/// (a trailing leg folds or overstretches just after lift-off because of where the step before
+/// put the stance foot).
+fn navigate_swings_at(mission: &Mission, tl: &Timeline, t: f64) -> Vec<AvoidedStep> {
+    let at_t = |s: &&SwingRecord| s.t_window_start <= t && t <= s.t_window_end;
+    let Some(first) = tl.swings.iter().position(|s| at_t(&s)) else { return Vec::new() };
+    let last = tl.swings.iter().rposition(|s| at_t(&s)).unwrap_or(first);
+    tl.swings[first.saturating_sub(1)..=last]
+        .iter()
+        .filter(|s| s.from != s.to) // not a kick
+        .filter(|s| {
+            mission.statements.get(s.statement).is_some_and(|st| matches!(st.motion, IrMotion::Navigate { .. }))
+        })
+        .map(|s| AvoidedStep { statement: s.statement, from: s.from, stance: s.stance, to: s.to })
+        .collect()
 }
 
 /// The gait, verification and bundle stages for a given footstep plan. `terrain(x, y)` is the
@@ -62,14 +126,33 @@ pub fn compile_plan(
     terrain: &(dyn Fn(f64, f64) -> f64 + Sync),
     options: &CompileOptions,
 ) -> Result<Compiled, Vec<Diagnostic>> {
-    let (timeline, motion) = generate(model, mission, plan)?;
+    compile_plan_detailed(db, model, mission, plan, terrain, options).map_err(|r| r.diagnostics)
+}
+
+fn compile_plan_detailed(
+    db: &SourceDb,
+    model: &Model,
+    mission: &Mission,
+    plan: &MotionPlan,
+    terrain: &(dyn Fn(f64, f64) -> f64 + Sync),
+    options: &CompileOptions,
+) -> Result<Compiled, Rejection> {
+    let (timeline, motion) = generate_detailed(model, mission, plan, 0)?;
     let schedule = CycleSchedule::from_config(&model.config);
     let (report, diags) = verify::verify(model, mission, &timeline, &motion, &schedule, terrain);
     let (errors, warnings): (Vec<Diagnostic>, Vec<Diagnostic>) = diags.into_iter().partition(|d| d.is_error());
     if !errors.is_empty() {
+        let mut swings: Vec<AvoidedStep> = Vec::new();
+        for &t in &report.error_times {
+            for s in navigate_swings_at(mission, &timeline, t) {
+                if !swings.contains(&s) {
+                    swings.push(s);
+                }
+            }
+        }
         let mut all = errors;
         all.extend(warnings);
-        return Err(all);
+        return Err(Rejection { diagnostics: all, swings });
     }
     let bundle = make_bundle(db, model, mission, &timeline, &motion, &report, options);
     Ok(Compiled { bundle, plan: plan.clone(), timeline, motion, report, warnings })
@@ -98,6 +181,15 @@ pub fn generate_with_threads(
     plan: &MotionPlan,
     threads: usize,
 ) -> Result<(Timeline, Motion), Vec<Diagnostic>> {
+    generate_detailed(model, mission, plan, threads).map_err(|r| r.diagnostics)
+}
+
+fn generate_detailed(
+    model: &Model,
+    mission: &Mission,
+    plan: &MotionPlan,
+    threads: usize,
+) -> Result<(Timeline, Motion), Rejection> {
     let gaits: Vec<&Gait> = if mission.statements.is_empty() {
         vec![&mission.gait]
     } else {
@@ -105,33 +197,35 @@ pub fn generate_with_threads(
     };
     let dt = model.config.control_period;
     let sole = sole_geometry(model);
-    let tl = timeline::build(plan, &gaits, &sole, dt).map_err(|errs| {
-        errs.into_iter()
-            .map(|e| {
-                let gait_span = mission.statements.get(e.statement).map_or(mission.gait.span, |s| s.gait.span);
-                match e.kind {
-                    TimingErrorKind::Timing => Diagnostic::error(
-                        codes::GAIT_TIMING,
-                        e.message,
-                        statement_span(mission, e.statement),
-                        "in this motion",
-                    )
-                    .with_related(gait_span, "gait timing set here")
-                    .with_help("set single_support + double_support = cycle (Tab. 1: 1.4 s + 0.6 s = 2 s)"),
-                    TimingErrorKind::KickDirection => Diagnostic::error(
-                        codes::KICK_DIRECTION,
-                        e.message,
-                        statement_span(mission, e.statement),
-                        "this kick crosses the support foot",
-                    )
-                    .with_help(
-                        "turn first so the kick points ahead of the robot or out to the kicking foot's side, \
+    let tl = timeline::build(plan, &gaits, &sole, dt)
+        .map_err(|errs| {
+            errs.into_iter()
+                .map(|e| {
+                    let gait_span = mission.statements.get(e.statement).map_or(mission.gait.span, |s| s.gait.span);
+                    match e.kind {
+                        TimingErrorKind::Timing => Diagnostic::error(
+                            codes::GAIT_TIMING,
+                            e.message,
+                            statement_span(mission, e.statement),
+                            "in this motion",
+                        )
+                        .with_related(gait_span, "gait timing set here")
+                        .with_help("set single_support + double_support = cycle (Tab. 1: 1.4 s + 0.6 s = 2 s)"),
+                        TimingErrorKind::KickDirection => Diagnostic::error(
+                            codes::KICK_DIRECTION,
+                            e.message,
+                            statement_span(mission, e.statement),
+                            "this kick crosses the support foot",
+                        )
+                        .with_help(
+                            "turn first so the kick points ahead of the robot or out to the kicking foot's side, \
                          or kick with the other foot",
-                    ),
-                }
-            })
-            .collect::<Vec<_>>()
-    })?;
+                        ),
+                    }
+                })
+                .collect::<Vec<_>>()
+        })
+        .map_err(|diagnostics| Rejection { diagnostics, swings: Vec::new() })?;
     let arm = |k: usize| {
         let st = tl.phases[tl.phase_at(k as f64 * dt)].statement;
         gaits.get(st).or(gaits.first()).is_none_or(|g| g.arm_swing)
@@ -172,7 +266,7 @@ pub fn generate_with_threads(
                 d = d.with_related(*tr, "expanded from here");
             }
         }
-        vec![d]
+        Rejection { diagnostics: vec![d], swings: navigate_swings_at(mission, &tl, f.sample as f64 * dt) }
     })?;
     Ok((tl, motion))
 }

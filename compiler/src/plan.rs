@@ -57,6 +57,39 @@ pub struct NavigationReport {
     pub seconds: f64,
     pub steps: usize,
     pub cost: f64,
+    /// Swings of this statement's earlier plans that the gait could not walk, which this plan
+    /// leaves out ([`AvoidedStep`]).
+    pub avoided: usize,
+}
+
+/// A swing the gait could not walk: the foot leaving `from` while the other foot stands on
+/// `stance`, landing on `to`. When the gait rejects a `navigate`'s swing, the compiler plans again
+/// without it and without every swing that asks at least as much of the legs
+/// ([`AvoidedStep::covers`]); `statement` is the navigate it came from.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AvoidedStep {
+    pub statement: usize,
+    pub from: Foothold,
+    pub stance: Foothold,
+    pub to: Foothold,
+}
+
+impl AvoidedStep {
+    /// Whether the swing from `from` over `stance` onto `to` asks at least as much of the legs as
+    /// this one, wherever it is: the same foot swings, and it leaves from and lands on footholds
+    /// no nearer the stance foot and at least as far above or below it (the same way). The gait
+    /// fails such swings where the legs run out of reach, which grows with both.
+    pub fn covers(&self, from: &Foothold, stance: &Foothold, to: &Foothold) -> bool {
+        const EPS: f64 = 1e-9;
+        let reach = |f: &Foothold, s: &Foothold| (f.x - s.x).hypot(f.y - s.y);
+        let harder = |mine: &Foothold, theirs: &Foothold| {
+            let (dz, dz_theirs) = (mine.z - self.stance.z, theirs.z - stance.z);
+            reach(theirs, stance) >= reach(mine, &self.stance) - EPS
+                && dz * dz_theirs >= 0.0
+                && dz_theirs.abs() >= dz.abs() - EPS
+        };
+        to.foot == self.to.foot && harder(&self.to, to) && harder(&self.from, from)
+    }
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -65,4 +98,43 @@ pub struct MotionPlan {
     pub start: [Foothold; 2],
     pub actions: Vec<PlannedAction>,
     pub navigation: Vec<NavigationReport>,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn hold(foot: Foot, x: f64, y: f64, z: f64) -> Foothold {
+        Foothold { foot, x, y, z, yaw: 0.0 }
+    }
+
+    /// A right foot swinging from 0.18 m behind a left stance to 0.20 m ahead, onto a surface
+    /// 4 cm higher.
+    fn rejected() -> AvoidedStep {
+        let stance = hold(Foot::Left, 1.0, 2.0, 0.0);
+        AvoidedStep {
+            statement: 0,
+            from: hold(Foot::Right, 0.82, 1.9, 0.0),
+            stance,
+            to: hold(Foot::Right, 1.2, 1.9, 0.04),
+        }
+    }
+
+    #[test]
+    fn an_avoided_swing_covers_the_swings_that_ask_more_of_the_legs_anywhere() {
+        let a = rejected();
+        let stance = hold(Foot::Left, 3.0, 0.5, 0.10); // elsewhere, on a 10 cm platform
+        let from = |dx: f64, dz: f64| hold(Foot::Right, 3.0 + dx, 0.4, 0.10 + dz);
+        let to = |dx: f64, dz: f64| hold(Foot::Right, 3.0 + dx, 0.4, 0.10 + dz);
+        assert!(a.covers(&a.from, &a.stance, &a.to), "itself");
+        assert!(a.covers(&from(-0.18, 0.0), &stance, &to(0.20, 0.04)), "the same swing elsewhere");
+        assert!(a.covers(&from(-0.19, 0.0), &stance, &to(0.21, 0.05)), "longer and higher");
+        assert!(!a.covers(&from(-0.18, 0.0), &stance, &to(0.19, 0.04)), "landing nearer");
+        assert!(!a.covers(&from(-0.17, 0.0), &stance, &to(0.20, 0.04)), "leaving from nearer");
+        assert!(!a.covers(&from(-0.18, 0.0), &stance, &to(0.20, 0.03)), "a smaller rise");
+        assert!(!a.covers(&from(-0.18, 0.0), &stance, &to(0.20, -0.04)), "a drop, not a rise");
+        let left = |f: Foothold| Foothold { foot: Foot::Left, ..f };
+        let right_stance = Foothold { foot: Foot::Right, ..stance };
+        assert!(!a.covers(&left(from(-0.18, 0.0)), &right_stance, &left(to(0.20, 0.04))), "the other foot");
+    }
 }

@@ -228,3 +228,44 @@ fn sideways_and_diagonal_walks_verify() {
         assert!(accepted && built == 1, "{walk}: {errors:?}");
     }
 }
+
+/// One navigate across a random obstacle map (the same obstacle forms as [`map`]).
+fn navigation(rng: &mut Rng) -> String {
+    let mut text = String::from("use robot thbip2\nuse gait natural\n");
+    while !map(rng, &mut text) {}
+    let _ = writeln!(
+        text,
+        "mission m on arena start ({} m, {} m) facing {} deg {{\n  navigate to ({} m, {} m) facing {} deg planner auto deadline 300 ms\n}}",
+        rng.value(0.3, SIZE - 0.3, 2),
+        rng.value(0.3, SIZE - 0.3, 2),
+        90 * rng.below(4),
+        rng.value(0.3, SIZE - 0.3, 2),
+        rng.value(0.3, SIZE - 0.3, 2),
+        rng.value(-180.0, 180.0, 0),
+    );
+    text
+}
+
+/// Every plan the planner returns for a `navigate` verifies: a random navigation either builds or
+/// is refused by the planner (E04xx: start or goal blocked, deadline), never by the gait or the
+/// verifier, which plan again around the swings they reject.
+#[test]
+fn random_navigations_build_or_fail_in_the_planner() {
+    let count: u64 = std::env::var("RANDOM_MISSIONS").ok().and_then(|v| v.parse().ok()).unwrap_or(6);
+    let seed: u64 = std::env::var("RANDOM_SEED").ok().and_then(|v| v.parse().ok()).unwrap_or(0x7481_9c2d);
+    let mut rng = Rng(compiler::footstep::rrt::Rng::new(seed));
+    let mut built = 0;
+    let mut codes = std::collections::BTreeMap::<&str, usize>::new();
+    for _ in 0..count {
+        let text = navigation(&mut rng);
+        let (accepted, b, errors) = run(&text);
+        assert!(accepted, "the front end rejected {errors:?} in\n{text}");
+        assert!(errors.iter().all(|c| c.starts_with("E04")), "{errors:?} in\n{text}");
+        built += b;
+        for code in errors {
+            *codes.entry(code).or_default() += 1;
+        }
+    }
+    eprintln!("{count} random navigations: {built} built; planner errors {codes:?}");
+    assert!(count < 4 || built > 0, "no random navigation built");
+}

@@ -130,9 +130,13 @@ pub fn report_text(
         let span = mission.statements.get(n.statement).map_or(mission.span, |st| st.span);
         let (line, col) = db.line_col(span);
         let eps = if n.epsilon.is_finite() { format!("ε ≤ {:.2}", n.epsilon) } else { "ε unbounded".into() };
+        let avoided = match n.avoided {
+            0 => String::new(),
+            k => format!(", without {k} swing(s) the gait could not walk"),
+        };
         let _ = writeln!(
             s,
-            "  navigate {}:{line}:{col}: {}, {eps}, {} expansions, {} steps, cost {:.0}, {:.0} ms",
+            "  navigate {}:{line}:{col}: {}, {eps}, {} expansions, {} steps, cost {:.0}, {:.0} ms{avoided}",
             db.file(span.file).name,
             n.planner,
             n.expansions,

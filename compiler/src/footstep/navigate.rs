@@ -74,6 +74,7 @@ pub fn navigate(
             seconds: 0.0,
             steps: 0,
             cost: 0.0,
+            avoided: options.avoid.iter().filter(|a| a.statement == statement).count(),
         },
         first_solution: None,
         optimal_at: None,

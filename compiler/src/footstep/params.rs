@@ -216,6 +216,8 @@ pub struct PlanOptions {
     pub stagnation_expansions: u64,
     /// Per-step cost terms (integer units; one step costs `step_cost`).
     pub costs: StepCosts,
+    /// Swings the gait could not walk in an earlier plan of the mission: never taken.
+    pub avoid: Vec<crate::plan::AvoidedStep>,
 }
 
 /// Integer step costs (ordered, no floating-point ties).
@@ -244,6 +246,7 @@ impl Default for PlanOptions {
             seed: 0x7468_6269_7032,
             stagnation_expansions: 3_000,
             costs: StepCosts { step: 1000, turn: 60, height_per_cm: 100, near_obstacle: 300, near_distance: 0.03 },
+            avoid: Vec::new(),
         }
     }
 }

@@ -821,6 +821,9 @@ impl<'a> Graph<'a> {
             return false;
         }
         let hold = hold_at(nk, w, z);
+        if !self.options.avoid.is_empty() && self.options.avoid.iter().any(|a| a.covers(&e.other, &e.support, &hold)) {
+            return false; // the gait could not walk this swing in an earlier plan
+        }
         let key = nk.state(i as u8);
         let c = &self.options.costs;
         let other = &e.other;

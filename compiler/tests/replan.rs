@@ -1,0 +1,57 @@
+//! Plans the gait cannot walk. The planner's transition model only bounds what the legs can do:
+//! a long step onto or off a platform, or one the lattice rounds past 0.20 m, can fold or
+//! overstretch a leg (E0501). Where the gait rejects a `navigate`'s swing, `compile` plans again
+//! without it and without every swing that asks more of the legs. Each mission here came from a
+//! random campaign: its first plan is rejected, and the mission verifies after planning again.
+
+use compiler::footstep::{FootstepParams, PlanOptions, plan_mission};
+use compiler::pipeline::{CompileOptions, compile, compile_plan};
+use compiler::robot::Model;
+use compiler::world::GridMap;
+use language::{RealFs, SourceDb, check_source};
+
+/// `map` and the mission's one `navigate` (start and goal): the first plan must be rejected with
+/// `first_error`, and the compiled mission must verify without the swings it rejected.
+fn check(map: &str, navigate: &str, first_error: &str) -> compiler::pipeline::Compiled {
+    let text = format!("use robot thbip2\nuse gait natural\nmap arena 4 m x 4 m {map}\n{navigate}\n");
+    let mut db = SourceDb::new();
+    let root = db.add("replan.walk", &text);
+    let program = check_source(&mut db, root, &RealFs).program.expect("mission parses");
+    let mission = &program.missions[0];
+    let model = Model::thbip2().expect("robot");
+    let world = GridMap::from_decl(mission.map.as_ref().expect("a map"), &|p| std::fs::read(p)).expect("map");
+    let params = FootstepParams::from_model(&model);
+    let first = plan_mission(mission, &world, &params, &PlanOptions::default()).expect("a first plan");
+    let terrain = |x: f64, y: f64| world.height_at(x, y);
+    let rejected = compile_plan(&db, &model, mission, &first, &terrain, &CompileOptions::default())
+        .expect_err("the first plan is one the gait can walk: this mission no longer tests planning again");
+    assert!(rejected.iter().any(|d| d.code == first_error), "first plan: {rejected:#?}");
+
+    let c = compile(&db, mission, &CompileOptions::default()).unwrap_or_else(|d| panic!("not planned around: {d:#?}"));
+    let nav = &c.plan.navigation[0];
+    assert!(nav.avoided > 0, "verified without avoiding a swing: {nav:?}");
+    assert_ne!(c.plan.actions, first.actions);
+    c
+}
+
+#[test]
+fn a_long_step_up_onto_a_platform_is_planned_again() {
+    // The first plan steps 0.20 m up 4.5 cm; the rising swing leg folds past the ankle's
+    // dorsiflexion limit.
+    check(
+        "resolution 1 cm {\n  platform at (1.12 m, 1.95 m) size (0.60 m, 0.60 m) height 4.5 cm\n}",
+        "mission m on arena start (1.22 m, 2.84 m) facing 270 deg {\n  navigate to (2.12 m, 1.24 m) facing -118 deg planner auto deadline 300 ms\n}",
+        "E0501",
+    );
+}
+
+#[test]
+fn a_lattice_rounded_step_up_stairs_is_planned_again_and_the_result_is_deterministic() {
+    // The first plan steps 0.202 m up a 4.6 cm tread; the trailing leg overstretches its hip
+    // just after lift-off, because of where the step before put the stance foot.
+    let map = "resolution 5 cm {\n  stairs at (1.54 m, 0.72 m) facing 0 deg steps 2 rise 2.3 cm tread 17 cm\n  stairs at (3.45 m, 2.77 m) facing 180 deg steps 4 rise 3.0 cm tread 30 cm\n}";
+    let nav = "mission m on arena start (2.68 m, 1.78 m) facing 270 deg {\n  navigate to (1.37 m, 2.40 m) facing -115 deg planner auto deadline 300 ms\n}";
+    let a = check(map, nav, "E0501");
+    let b = check(map, nav, "E0501");
+    assert!(a.bundle.to_bytes() == b.bundle.to_bytes(), "planning again is not deterministic");
+}
