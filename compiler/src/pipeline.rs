@@ -73,6 +73,12 @@ pub fn compile(db: &SourceDb, mission: &Mission, options: &CompileOptions) -> Re
     unreachable!("the loop returns")
 }
 
+/// The errors another footstep can cure: a leg that cannot reach (E0501) or leaves its joint
+/// range (E0503), a sole in the floor or the other foot (E0508), a swing that does not clear
+/// the map (E0509). Timing, speed, torque and balance errors come from the gait's parameters as
+/// much as from the steps; planning again would not cure them.
+const STEP_CODES: [&str; 4] = [codes::IK_UNREACHABLE, codes::JOINT_POSITION, codes::COLLISION, codes::CLEARANCE];
+
 /// How many times a mission is planned again without the `navigate` swings the gait rejected
 /// before its diagnostics stand.
 pub const MAX_REPLANS: usize = 6;
@@ -143,7 +149,7 @@ fn compile_plan_detailed(
     let (errors, warnings): (Vec<Diagnostic>, Vec<Diagnostic>) = diags.into_iter().partition(|d| d.is_error());
     if !errors.is_empty() {
         let mut swings: Vec<AvoidedStep> = Vec::new();
-        for &t in &report.error_times {
+        for &(_, t) in report.errors.iter().filter(|(code, _)| STEP_CODES.contains(code)) {
             for s in navigate_swings_at(mission, &timeline, t) {
                 if !swings.contains(&s) {
                     swings.push(s);

@@ -10,13 +10,19 @@ use compiler::robot::Model;
 use compiler::world::GridMap;
 use language::{RealFs, SourceDb, check_source};
 
-/// `map` and the mission's one `navigate` (start and goal): the first plan must be rejected with
-/// `first_error`, and the compiled mission must verify without the swings it rejected.
-fn check(map: &str, navigate: &str, first_error: &str) -> compiler::pipeline::Compiled {
-    let text = format!("use robot thbip2\nuse gait natural\nmap arena 4 m x 4 m {map}\n{navigate}\n");
+/// The program of a mission on `map` (a 4 m × 4 m map's resolution and features) with `body`.
+fn program(map: &str, body: &str) -> (SourceDb, language::ir::Program) {
+    let text = format!("use robot thbip2\nuse gait natural\nmap arena 4 m x 4 m {map}\n{body}\n");
     let mut db = SourceDb::new();
     let root = db.add("replan.walk", &text);
     let program = check_source(&mut db, root, &RealFs).program.expect("mission parses");
+    (db, program)
+}
+
+/// `map` and the mission's one `navigate` (start and goal): the first plan must be rejected with
+/// `first_error`, and the compiled mission must verify without the swings it rejected.
+fn check(map: &str, navigate: &str, first_error: &str) -> compiler::pipeline::Compiled {
+    let (db, program) = program(map, navigate);
     let mission = &program.missions[0];
     let model = Model::thbip2().expect("robot");
     let world = GridMap::from_decl(mission.map.as_ref().expect("a map"), &|p| std::fs::read(p)).expect("map");
@@ -54,4 +60,19 @@ fn a_lattice_rounded_step_up_stairs_is_planned_again_and_the_result_is_determini
     let a = check(map, nav, "E0501");
     let b = check(map, nav, "E0501");
     assert!(a.bundle.to_bytes() == b.bundle.to_bytes(), "planning again is not deterministic");
+}
+
+#[test]
+fn a_navigate_the_gait_cannot_walk_whatever_the_plan_keeps_its_diagnostic() {
+    // A 6 cm foot lift folds every rising leg stepping up 5 cm: no plan onto the platform walks.
+    let (db, program) = program(
+        "resolution 1 cm {\n  platform at (2.00 m, 1.50 m) size (1.00 m, 1.00 m) height 5 cm\n}",
+        "mission m on arena start (0.80 m, 1.50 m) facing 0 deg {\n  set foot_lift 6 cm\n  navigate to (2.00 m, 1.50 m) facing 0 deg planner astar deadline 50 ms\n}",
+    );
+    let errors = compile(&db, &program.missions[0], &CompileOptions::default()).expect_err("a plan walked");
+    let e = errors.iter().find(|d| d.code == "E0501").unwrap_or_else(|| panic!("{errors:#?}"));
+    let (line, _) = db.line_col(e.primary.span);
+    assert_eq!(line, 8, "on the navigate: {e:#?}");
+    let help = e.help.as_deref().unwrap_or("");
+    assert!(help.contains(&format!("planned {} more time(s)", compiler::pipeline::MAX_REPLANS)), "{help}");
 }

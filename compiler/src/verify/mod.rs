@@ -64,9 +64,9 @@ pub struct Report {
     pub bus_load: f64,
     /// Per sample: joint torques (N·m), kept for plots and tests.
     pub torques: Vec<[f64; NQ]>,
-    /// The time (s) of each error found (the worst sample of each check in each statement), in
-    /// the order of the diagnostics.
-    pub error_times: Vec<f64>,
+    /// The code and time (s) of each error found (the worst sample of each check in each
+    /// statement), in the order of the diagnostics.
+    pub errors: Vec<(&'static str, f64)>,
 }
 
 /// The worst violation of one check within one statement.
@@ -282,7 +282,7 @@ pub fn verify_with_threads(
         );
     }
     v.worst.sort_by(|a, b| (a.statement, a.code).cmp(&(b.statement, b.code)));
-    let error_times = v.worst.iter().filter(|w| w.code != codes::ZMP_TRACKING).map(|w| w.time).collect();
+    let errors = v.worst.iter().filter(|w| w.code != codes::ZMP_TRACKING).map(|w| (w.code, w.time)).collect();
     for w in &v.worst {
         let fmt = |x: f64| if w.unit == "m" { format!("{:.1} mm", x * 1000.0) } else { format!("{x:.3} {}", w.unit) };
         // A check without a quantity (unit "") says only what happened, and when.
@@ -305,7 +305,7 @@ pub fn verify_with_threads(
         diags.push(d);
     }
     reports.sort_by_key(|r| r.statement);
-    (Report { statements: reports, max_tracking_error, bus_load, torques, error_times }, diags)
+    (Report { statements: reports, max_tracking_error, bus_load, torques, errors }, diags)
 }
 
 /// What one chunk of samples found.
