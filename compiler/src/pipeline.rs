@@ -247,11 +247,26 @@ fn generate_detailed(
                 | PhaseKind::KickRetract
                 | PhaseKind::KickLower
         );
-        let help = if kick {
-            "turn first so the kick points ahead of the robot or out to the kicking foot's side, or kick with \
-             the other foot"
-        } else {
-            "use shorter steps (step_length), a smaller rise, or a longer double support"
+        let statement = mission.statements.get(st);
+        let level = statement.is_some_and(|s| s.gait.sole_mode == language::ir::SoleMode::Level);
+        let help = match statement.map(|s| &s.motion) {
+            _ if kick => {
+                "turn first so the kick points ahead of the robot or out to the kicking foot's side, or kick with \
+                 the other foot"
+            }
+            // The treads or the platform's edge set these steps, not `step_length`.
+            Some(IrMotion::Stairs { .. } | IrMotion::Platform { .. }) if level => {
+                "these treads ask for steps or rises beyond the legs with level soles: climb with heel-toe soles \
+                 (`with sole heel_toe`), or use shallower treads or smaller rises"
+            }
+            Some(IrMotion::Stairs { .. } | IrMotion::Platform { .. }) => {
+                "these treads ask for steps or rises beyond the legs: use shallower treads, smaller rises, or a \
+                 longer double support"
+            }
+            Some(IrMotion::Navigate { .. }) => {
+                "route the navigate around the rise with an intermediate goal, or use a longer double support"
+            }
+            _ => "use shorter steps (step_length), a smaller rise, or a longer double support",
         };
         let mut d = Diagnostic::error(
             codes::IK_UNREACHABLE,

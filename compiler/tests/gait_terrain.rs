@@ -267,3 +267,30 @@ fn a_long_swing_up_clears_an_edge_just_ahead_of_the_lift_off_toe() {
         unmarked.iter().map(|d| &d.message).collect::<Vec<_>>()
     );
 }
+
+/// 20 cm treads ask for 0.20 m steps up 3 cm: heel-toe soles climb them, level soles cannot
+/// (the trailing foot lifts off flat), and the E0501 on the climb says to change the soles, not
+/// `step_length`, which a climb does not use.
+#[test]
+fn deep_treads_climb_with_heel_toe_soles_and_the_level_soles_error_says_so() {
+    let climb = |sole: &str| {
+        let text = format!(
+            "use robot thbip2\nmap m 3 m x 3 m resolution 1 cm {{\n  stairs at (1.50 m, 1.50 m) facing 0 deg steps 3 rise 3 cm \
+             tread 20 cm width 80 cm\n}}\nmission t on m start (0.90 m, 1.50 m) facing 0 deg {{\n  walk 0.48 m\n  climb \
+             stairs up 3 with sole {sole}\n}}\n"
+        );
+        let mut db = language::SourceDb::new();
+        let root = db.add("climb.walk", &text);
+        let program = language::check_source(&mut db, root, &language::RealFs).program.expect("checks");
+        let r = compiler::pipeline::compile(&db, &program.missions[0], &CompileOptions::default());
+        (db, r)
+    };
+    let (_, heel_toe) = climb("heel_toe");
+    heel_toe.unwrap_or_else(|d| panic!("heel-toe soles: {d:#?}"));
+    let (db, level) = climb("level");
+    let errors = level.expect_err("level soles climbed 20 cm treads");
+    let e = errors.iter().find(|d| d.code == "E0501").unwrap_or_else(|| panic!("{errors:#?}"));
+    assert_eq!(db.line_col(e.primary.span).0, 7, "on the climb: {e:#?}");
+    let help = e.help.as_deref().unwrap_or("");
+    assert!(help.contains("heel_toe") && !help.contains("step_length"), "{help}");
+}
