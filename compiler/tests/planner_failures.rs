@@ -93,6 +93,23 @@ fn statement_steps_are_never_clipped() {
 }
 
 #[test]
+fn a_backward_step_too_long_says_how_far_back_the_robot_reaches() {
+    let backward = |step_length: f64| {
+        let mut m = mission(None, START, vec![Motion::Walk { distance: 0.5, direction: std::f64::consts::PI }]);
+        m.statements[0].gait.step_length = step_length;
+        plan_mission_detailed(&m, &GridMap::flat(), &FootstepParams::default(), &PlanOptions::default())
+    };
+    let out = backward(0.12);
+    assert_eq!(code(&out), "E0410", "{:?}", out.diagnostics);
+    let help = out.diagnostics[0].help.as_deref().unwrap_or("");
+    assert!(help.contains("backward") && help.contains("0.08 m"), "{help}");
+    // The hint's step length walks.
+    let out = backward(0.08);
+    assert!(out.diagnostics.is_empty(), "{:?}", out.diagnostics);
+    assert!(!out.plan.actions.is_empty());
+}
+
+#[test]
 fn map_declaration_errors() {
     let decl = map_decl("m", [5.0, 5.0], 0.0, vec![]);
     assert_eq!(GridMap::from_decl(&decl, &|p| std::fs::read(p)).unwrap_err().code, "E0402");

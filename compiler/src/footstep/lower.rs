@@ -313,13 +313,33 @@ impl Lowering<'_> {
                 let code = if matches!(r, Reject::Rise { .. }) { "E0405" } else { "E0409" };
                 Err(Diagnostic::error(
                     code,
-                    format!("{what}: the step of the {} foot to ({:.2} m, {:.2} m) does not fit: {}", foot_name(foot), target.0, target.1, r.describe(self.ctx.params)),
+                    format!(
+                        "{what}: the step of the {} foot to ({:.2} m, {:.2} m) does not fit: {}",
+                        foot_name(foot),
+                        target.0,
+                        target.1,
+                        r.describe(self.ctx.params)
+                    ),
                     self.span,
                     "this statement",
                 )
                 .with_help("steps are never shortened or moved; change the statement or the map"))
             }
-            Err(StepError::Reach { x, y, yaw }) => Err(Diagnostic::error(
+            Err(StepError::Reach { x, y, yaw }) => {
+                // Past the area's front or back edge: say how far a step reaches that way.
+                let r = &self.ctx.model.reachable;
+                let help = if x < r.min_forward {
+                    format!(
+                        "the robot reaches {:.2} m per step backward: use `with step_length {:.2} m` or less, or \
+                         turn around and walk forward",
+                        -r.min_forward, -r.min_forward
+                    )
+                } else if x > r.max_forward {
+                    format!("the robot reaches {:.2} m per step forward: use a shorter step_length", r.max_forward)
+                } else {
+                    "use a shorter step_length, a smaller turn per step, or split the motion".to_string()
+                };
+                Err(Diagnostic::error(
                 "E0410",
                 format!(
                     "{what}: the {} foot would land {:.2} m ahead, {:.2} m aside and turned {:.0}° from the support foot, outside the robot's reachable area",
@@ -331,7 +351,8 @@ impl Lowering<'_> {
                 self.span,
                 "this statement",
             )
-            .with_help("use a shorter step_length, a smaller turn per step, or split the motion")),
+            .with_help(help))
+            }
         }
     }
 
