@@ -5,7 +5,7 @@
 //! Entry point: [`plan_mission`] (or [`plan_mission_detailed`] for partial plans and pictures).
 //! Module map: [`params`] robot numbers and options, [`model`] the transition model and its
 //! dynamic calling, [`validity`] footholds and swings, [`heuristic`] the goal-distance bound,
-//! [`search`] the footstep graph and ARA*, [`rrt`] the RRT, [`navigate`] one `navigate`
+//! [`search`] the footstep graph and ARA*, [`rrt`] the RRT, [`polish`] a cheaper finish, [`navigate`] one `navigate`
 //! statement, [`diagnose`] naming the blocking constraint, [`lower`] statements → plan, [`svg`]
 //! the plan picture.
 
@@ -16,6 +16,7 @@ pub mod lower;
 pub mod model;
 pub mod navigate;
 pub mod params;
+pub mod polish;
 pub mod rrt;
 pub mod scenarios;
 pub mod search;

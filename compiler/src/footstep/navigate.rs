@@ -12,6 +12,7 @@ use super::diagnose;
 use super::heuristic::DistanceToGoal;
 use super::model::TransitionModel;
 use super::params::{Budget, FootstepParams, PlanOptions};
+use super::polish::{self, polish_finish};
 use super::rrt::rrt;
 use super::search::{Goal, Graph, HandOver, Limits, Stop, ara_star_with_hand_over, wrap};
 use super::validity::foothold_height;
@@ -222,6 +223,22 @@ pub fn navigate(
                     out.report.epsilon = res.epsilon;
                 }
             }
+        }
+    }
+    // A cheaper finish near the goal, unless the plan is proven optimal, on top of the budget
+    // (a twentieth of it at most): it only ever lowers the plan's cost.
+    if !out.steps.is_empty() {
+        let polish = options.polish && out.report.epsilon > 1.0;
+        let budget = if polish { (max_expansions / 20).min(polish::EXPANSIONS) } else { 0 };
+        let p = polish_finish(&graph, stance, &mut out.steps, budget, t0);
+        out.report.expansions += p.spent;
+        // The plan's price step by step: after ARA* lowered an ancestor's g, the goal state's g
+        // can be stale by a few units. The search's lower bound holds for every plan, so the
+        // bound scales with the cost.
+        let searched = out.report.cost;
+        out.report.cost = p.cost_after as f64;
+        if searched > 0.0 {
+            out.report.epsilon = (out.report.epsilon * out.report.cost / searched).max(1.0);
         }
     }
     out.memory_bytes = graph.memory_bytes() + heuristic.memory_bytes();

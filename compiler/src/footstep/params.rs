@@ -218,6 +218,9 @@ pub struct PlanOptions {
     pub costs: StepCosts,
     /// Swings the gait could not walk in an earlier plan of the mission: never taken.
     pub avoid: Vec<crate::plan::AvoidedStep>,
+    /// Plan the finish again near the goal when the search did not prove its plan optimal
+    /// ([`super::polish`]), with up to a twentieth more expansions than the deadline allows.
+    pub polish: bool,
 }
 
 /// Integer step costs (ordered, no floating-point ties).
@@ -247,6 +250,7 @@ impl Default for PlanOptions {
             stagnation_expansions: 3_000,
             costs: StepCosts { step: 1000, turn: 60, height_per_cm: 100, near_obstacle: 300, near_distance: 0.03 },
             avoid: Vec::new(),
+            polish: true,
         }
     }
 }

@@ -825,20 +825,8 @@ impl<'a> Graph<'a> {
             return false; // the gait could not walk this swing in an earlier plan
         }
         let key = nk.state(i as u8);
-        let c = &self.options.costs;
         let other = &e.other;
-        let swing_mm = (dist(hold.x - other.x, hold.y - other.y) * 1000.0).round() as u32;
-        let clearance = self.terrain.clearance_at(cell) - self.sole_radius;
-        let near = if clearance < c.near_distance {
-            ((1.0 - clearance.max(0.0) / c.near_distance) * c.near_obstacle as f64).round() as u32
-        } else {
-            0
-        };
-        let cost = c.step
-            + swing_mm
-            + c.turn * dk.unsigned_abs()
-            + c.height_per_cm * (rise.unsigned_abs()).div_ceil(10)
-            + near;
+        let cost = self.edge_cost(other, &hold, dk, rise, cell);
         let known = self.index.get(key, &self.nodes);
         match known {
             Some(s) if self.nodes[s as usize].dead_end() => return true,
@@ -875,6 +863,35 @@ impl<'a> Graph<'a> {
         };
         out.push((succ, cost, h));
         true
+    }
+
+    /// The cost of swinging the foot at `from` to `to`, `dk` heading bins from the support foot,
+    /// `rise_mm` above it, landing on terrain cell `cell`.
+    fn edge_cost(&self, from: &Foothold, to: &Foothold, dk: i32, rise_mm: i32, cell: Option<usize>) -> u32 {
+        let c = &self.options.costs;
+        let swing_mm = (dist(to.x - from.x, to.y - from.y) * 1000.0).round() as u32;
+        let clearance = self.terrain.clearance_at(cell) - self.sole_radius;
+        let near = if clearance < c.near_distance {
+            ((1.0 - clearance.max(0.0) / c.near_distance) * c.near_obstacle as f64).round() as u32
+        } else {
+            0
+        };
+        c.step + swing_mm + c.turn * dk.unsigned_abs() + c.height_per_cm * rise_mm.unsigned_abs().div_ceil(10) + near
+    }
+
+    /// What the search charges for the step of a plan that swings `from` to `to` next to
+    /// `support` (the same sum as for an edge of the graph, from world footholds).
+    pub fn step_cost(&self, support: &Foothold, from: &Foothold, to: &Foothold) -> u32 {
+        let dk = (wrap(to.yaw - support.yaw) / self.bin).round() as i32;
+        let rise = crate::world::mm(to.z) as i32 - crate::world::mm(support.z) as i32;
+        self.edge_cost(from, to, dk, rise, self.terrain.cell(to.x, to.y))
+    }
+
+    /// Use the approach table from the first round on (a search that starts near the goal and
+    /// is weighted little, where its bound helps from the start).
+    pub fn with_approach_on(mut self) -> Graph<'a> {
+        self.approach_on = self.approach.is_some();
+        self
     }
 
     /// Whether a goal shot from `id` is worth trying: its stance midpoint within
