@@ -136,36 +136,35 @@ fn astar_at_epsilon_one_matches_exhaustive_search() {
             params.flatness,
         );
         let want = exhaustive(&terrain, &params, &model, &options, stance(start), goal).expect("a plan exists");
-        let got = navigate(
-            &terrain,
-            &params,
-            &model,
-            Some(&approach),
-            &options,
-            stance(start),
-            goal,
-            PlannerChoice::AStar,
-            30.0,
-            0,
-            Default::default(),
-        );
+        let run = |options: &PlanOptions, deadline: f64| {
+            let (s, a) = (stance(start), Some(&approach));
+            navigate(
+                &terrain,
+                &params,
+                &model,
+                a,
+                options,
+                s,
+                goal,
+                PlannerChoice::AStar,
+                deadline,
+                0,
+                Default::default(),
+            )
+        };
+        let got = run(&options, 30.0);
         assert!(got.failure.is_none(), "case {i}: {:?}", got.failure);
         assert_eq!(got.report.epsilon, 1.0, "case {i}");
         assert_eq!(got.report.cost as u64, want, "case {i}: A* cost vs exhaustive");
         // The anytime run from ε = 3 ends at the same optimum and its first plan respects its bound.
-        let any = navigate(
-            &terrain,
-            &params,
-            &model,
-            Some(&approach),
-            &PlanOptions::default(),
-            stance(start),
-            goal,
-            PlannerChoice::AStar,
-            30.0,
-            0,
-            Default::default(),
-        );
+        let any = run(&PlanOptions::default(), 30.0);
         assert_eq!(any.report.cost as u64, want, "case {i}: anytime result");
+        // A budget that ends at the first plan, in the round the heading guide orders: the
+        // bound it reports still holds (cost / ε is at most the optimum).
+        let first = any.first_solution.expect("a first plan").0;
+        let cut = run(&PlanOptions::default(), first as f64 / 100_000.0);
+        assert!(cut.failure.is_none(), "case {i}: {:?}", cut.failure);
+        let lower = cut.report.cost / cut.report.epsilon;
+        assert!(lower <= want as f64 + 1e-6, "case {i}: bound {lower} above the optimum {want}");
     }
 }

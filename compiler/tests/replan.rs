@@ -2,7 +2,8 @@
 //! a long step onto or off a platform, or one the lattice rounds past 0.20 m, can fold or
 //! overstretch a leg (E0501). Where the gait rejects a `navigate`'s swing, `compile` plans again
 //! without it and without every swing that asks more of the legs. Each mission here came from a
-//! random campaign: its first plan is rejected, and the mission verifies after planning again.
+//! random campaign (the first from seed 99's 400 navigations, the only one of them that needed
+//! it): its first plan is rejected, and the mission verifies after planning again.
 
 use compiler::footstep::{FootstepParams, PlanOptions, plan_mission};
 use compiler::pipeline::{CompileOptions, compile, compile_plan};
@@ -41,22 +42,22 @@ fn check(map: &str, navigate: &str, first_error: &str) -> compiler::pipeline::Co
 }
 
 #[test]
-fn a_long_step_up_onto_a_platform_is_planned_again() {
-    // The first plan steps 0.20 m up 4.5 cm; the rising swing leg folds past the ankle's
-    // dorsiflexion limit.
+fn a_step_up_deep_treads_is_planned_again() {
+    // The first plan climbs two 2.5 cm steps of 20 cm treads; a leg cannot reach its foot.
     check(
-        "resolution 1 cm {\n  platform at (1.12 m, 1.95 m) size (0.60 m, 0.60 m) height 4.5 cm\n}",
-        "mission m on arena start (1.22 m, 2.84 m) facing 270 deg {\n  navigate to (2.12 m, 1.24 m) facing -118 deg planner auto deadline 300 ms\n}",
+        "resolution 1 cm {\n  stairs at (0.89 m, 1.91 m) facing 270 deg steps 2 rise 2.5 cm tread 20 cm\n  box at (3.22 m, 0.67 m) size (0.40 m, 0.30 m) height 50 cm yaw 17 deg\n}",
+        "mission m on arena start (1.10 m, 1.32 m) facing 180 deg {\n  navigate to (0.94 m, 2.97 m) facing 102 deg planner auto deadline 300 ms\n}",
         "E0501",
     );
 }
 
 #[test]
 fn a_lattice_rounded_step_up_stairs_is_planned_again_and_the_result_is_deterministic() {
-    // The first plan steps 0.202 m up a 4.6 cm tread; the trailing leg overstretches its hip
-    // just after lift-off, because of where the step before put the stance foot.
+    // The RRT's first plan takes a step up the stairs that a leg cannot follow (a lattice-rounded
+    // 0.202 m step up a 4.6 cm tread made the trailing hip overstretch in an earlier plan of
+    // this mission under auto); planning again with the seeded RRT is deterministic too.
     let map = "resolution 5 cm {\n  stairs at (1.54 m, 0.72 m) facing 0 deg steps 2 rise 2.3 cm tread 17 cm\n  stairs at (3.45 m, 2.77 m) facing 180 deg steps 4 rise 3.0 cm tread 30 cm\n}";
-    let nav = "mission m on arena start (2.68 m, 1.78 m) facing 270 deg {\n  navigate to (1.37 m, 2.40 m) facing -115 deg planner auto deadline 300 ms\n}";
+    let nav = "mission m on arena start (2.68 m, 1.78 m) facing 270 deg {\n  navigate to (1.37 m, 2.40 m) facing -115 deg planner rrt deadline 300 ms\n}";
     let a = check(map, nav, "E0501");
     let b = check(map, nav, "E0501");
     assert!(a.bundle.to_bytes() == b.bundle.to_bytes(), "planning again is not deterministic");

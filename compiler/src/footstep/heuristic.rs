@@ -33,6 +33,8 @@ pub struct DistanceToGoal {
     ny: usize,
     /// Coarse grid distances to the goal disk (m), +∞ where unreachable.
     dist: Vec<f32>,
+    /// Per coarse cell, the bearing of [`DistanceToGoal::descent`] (rad), NaN where none.
+    descent: Vec<f32>,
     goal: [f64; 2],
     goal_radius: f64,
     /// Goal ankle positions (left, right) and how far a goal foothold may lie from them.
@@ -247,7 +249,20 @@ impl DistanceToGoal {
                 }
             }
         }
-        DistanceToGoal { bounded: true, origin: map.origin, cell, nx, ny, dist, goal, goal_radius, feet, foot_radius }
+        let descent = descent_bearings(&dist, nx, ny, (LOOK_AHEAD / cell).round().max(1.0) as usize);
+        DistanceToGoal {
+            bounded: true,
+            origin: map.origin,
+            cell,
+            nx,
+            ny,
+            dist,
+            descent,
+            goal,
+            goal_radius,
+            feet,
+            foot_radius,
+        }
     }
 
     /// The straight-line bound only (as on an unbounded floor): the distance to the disk of
@@ -265,6 +280,7 @@ impl DistanceToGoal {
             nx: 0,
             ny: 0,
             dist: vec![],
+            descent: vec![],
             goal,
             goal_radius,
             feet,
@@ -302,7 +318,66 @@ impl DistanceToGoal {
         self.lower_bound(x, y).max(own)
     }
 
-    pub fn memory_bytes(&self) -> usize {
-        self.dist.len() * 4
+    /// The way (rad, world) the shortest ankle path from `(x, y)` sets off: the bearing to the
+    /// point [`LOOK_AHEAD`] m down the grid's steepest descent (the bearing of one 8-connected
+    /// move would only ever be a multiple of 45°); toward the goal on an unbounded floor. `None`
+    /// outside the grid, where no path leaves, and at the goal.
+    pub fn descent(&self, x: f64, y: f64) -> Option<f64> {
+        if !self.bounded {
+            return Some((self.goal[1] - y).atan2(self.goal[0] - x));
+        }
+        let fx = (x - self.origin[0]) / self.cell;
+        let fy = (y - self.origin[1]) / self.cell;
+        if fx < 0.0 || fy < 0.0 || fx as usize >= self.nx || fy as usize >= self.ny {
+            return None;
+        }
+        let d = self.descent[fy as usize * self.nx + fx as usize];
+        (!d.is_nan()).then_some(d as f64)
     }
+
+    pub fn memory_bytes(&self) -> usize {
+        (self.dist.len() + self.descent.len()) * 4
+    }
+}
+
+/// How far down the descent [`DistanceToGoal::descent`] looks (m).
+pub const LOOK_AHEAD: f64 = 0.5;
+
+/// For every cell of a distance grid, the bearing from it to where `moves` steps of steepest
+/// descent (to the 8-neighbour of least distance, while it is less) end; NaN where there is no
+/// first move.
+fn descent_bearings(dist: &[f32], nx: usize, ny: usize, moves: usize) -> Vec<f32> {
+    let next = |i: usize| {
+        let (cx, cy) = ((i % nx) as i64, (i / nx) as i64);
+        let mut best = (dist[i], i);
+        for (dx, dy) in [(1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1)] {
+            let (qx, qy) = (cx + dx, cy + dy);
+            if qx >= 0 && qy >= 0 && (qx as usize) < nx && (qy as usize) < ny {
+                let j = qy as usize * nx + qx as usize;
+                if dist[j] < best.0 {
+                    best = (dist[j], j);
+                }
+            }
+        }
+        (best.1 != i).then_some(best.1)
+    };
+    (0..nx * ny)
+        .map(|i| {
+            if !dist[i].is_finite() {
+                return f32::NAN;
+            }
+            let mut end = i;
+            for _ in 0..moves {
+                match next(end) {
+                    Some(j) => end = j,
+                    None => break,
+                }
+            }
+            if end == i {
+                return f32::NAN;
+            }
+            let (dx, dy) = ((end % nx) as f32 - (i % nx) as f32, (end / nx) as f32 - (i / nx) as f32);
+            dy.atan2(dx)
+        })
+        .collect()
 }

@@ -179,6 +179,7 @@ pub fn navigate(
             out.first_solution = r.first_plan;
         }
     } else {
+        graph.guide_heading = options.heading_guide && options.initial_epsilon > 1.0;
         let limits = Limits { max_expansions, wall, stagnation, first_plan: false };
         // auto: on stagnation (a local minimum or a narrow passage) the RRT plans from the start
         // stance with the rest of the budget, then A* resumes with what the RRT left, its plan's

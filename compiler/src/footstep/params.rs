@@ -221,6 +221,8 @@ pub struct PlanOptions {
     /// Plan the finish again near the goal when the search did not prove its plan optimal
     /// ([`super::polish`]), with up to a twentieth more expansions than the deadline allows.
     pub polish: bool,
+    /// Order A*'s first (weighted) round by a heading guide as well ([`super::search::Graph::guide_heading`]).
+    pub heading_guide: bool,
 }
 
 /// Integer step costs (ordered, no floating-point ties).
@@ -251,6 +253,7 @@ impl Default for PlanOptions {
             costs: StepCosts { step: 1000, turn: 60, height_per_cm: 100, near_obstacle: 300, near_distance: 0.03 },
             avoid: Vec::new(),
             polish: true,
+            heading_guide: true,
         }
     }
 }

@@ -408,6 +408,10 @@ pub struct Graph<'a> {
     /// Goal pose with its heading's sine and cosine (for the approach table).
     goal_frame: (f64, f64, f64, f64, f64),
     pub expansions: u64,
+    /// Add a guide to `h` in ARA*'s first round: the turns that would face the sole down the
+    /// geodesic's descent (`heading_guide`). Not a lower bound: the round it orders
+    /// claims no ε, and the bound is computed without it.
+    pub guide_heading: bool,
     /// Check a swing only when the search expands the state it reached, not when it reaches it
     /// (the RRT's extensions: most states a greedy local search reaches are never expanded).
     /// The path to a state is then only known clear up to [`Graph::valid_prefix`].
@@ -464,6 +468,7 @@ impl<'a> Graph<'a> {
             approach_on: false,
             goal_frame: goal_frame(goal),
             expansions: 0,
+            guide_heading: false,
             lazy_swings: false,
         }
     }
@@ -504,6 +509,7 @@ impl<'a> Graph<'a> {
             approach_on: false,
             goal_frame: goal_frame(goal),
             expansions: 0,
+            guide_heading: false,
             lazy_swings: false,
         }
     }
@@ -691,7 +697,22 @@ impl<'a> Graph<'a> {
             steps_turns =
                 steps_turns.max(t.lower_bound(f.x, f.y, f.yaw, f.foot == Foot::Right, self.goal_frame) as u64);
         }
-        (steps_turns + dist_mm).min(UNREACHED as u64 - 1) as u32
+        let guide = if self.guide_heading { self.heading_guide(f, dg.min(df)) } else { 0 };
+        (steps_turns + dist_mm + guide).min(UNREACHED as u64 - 1) as u32
+    }
+
+    /// The steps a sole at `f` needs to turn down the descent of the geodesic distance, at the
+    /// model's largest turn per step, charged at the step cost; faded out over the last
+    /// `GUIDE_FADE` m before the goal (`remaining` m away), where the goal's heading matters.
+    fn heading_guide(&self, f: &Foothold, remaining: f64) -> u64 {
+        let fade = ((remaining - GUIDE_NEAR) / GUIDE_FADE).clamp(0.0, 1.0);
+        if fade == 0.0 {
+            return 0;
+        }
+        let Some(down) = self.heuristic.descent(f.x, f.y) else { return 0 };
+        let turn_per_step = self.model.max_turn_bins().max(1) as f64 * self.bin;
+        let steps = wrap(down - f.yaw).abs() / turn_per_step;
+        (fade * steps * self.options.costs.step as f64).round() as u64
     }
 
     fn is_goal(&self, heading: Heading, f: &Foothold, g: &Foothold, prev: u8) -> bool {
@@ -954,6 +975,10 @@ pub fn wrap(a: f64) -> f64 {
 
 /// Goal shots start from states this close to the goal (m).
 pub const SHOT_RADIUS: f64 = 1.0;
+
+/// The heading guide is off this close to the goal (m) and fades in over the next `GUIDE_FADE`.
+const GUIDE_NEAR: f64 = 0.3;
+const GUIDE_FADE: f64 = 0.5;
 
 /// How many greedy steps one goal shot may take.
 const SHOT_STEPS: usize = 24;
@@ -1235,7 +1260,9 @@ pub fn ara_star_with_hand_over(
                 }
             }
         }
-        completed_eps = eps;
+        if !graph.guide_heading {
+            completed_eps = eps; // a guided round claims no ε
+        }
         if eps <= 1.0 {
             optimal_at = Some((graph.expansions, t0.elapsed().as_secs_f64()));
             stop = Stop::Optimal;
@@ -1263,9 +1290,10 @@ pub fn ara_star_with_hand_over(
         // (a local minimum of its own), while the later, less weighted rounds gain from it.
         // Every round of ARA* is a weighted A* of its own, so the heuristic may change between
         // rounds; the states' h are recomputed with it.
-        let switch = graph.approach.is_some() && !graph.approach_on;
+        let switch = (graph.approach.is_some() && !graph.approach_on) || graph.guide_heading;
         if switch {
-            graph.approach_on = true;
+            graph.approach_on = graph.approach.is_some();
+            graph.guide_heading = false;
             for e in ids.iter_mut() {
                 e.1 = graph.h_of(e.0);
             }
@@ -1275,7 +1303,9 @@ pub fn ara_star_with_hand_over(
             push_open(&mut open, Reverse((key(n.g, h, eps), h, id)));
         }
     }
-    // The bound: goal cost over the smallest g + h still open or inconsistent.
+    // The bound: goal cost over the smallest g + h still open or inconsistent (h without the
+    // guide, if the search ended in its guided round).
+    let guided = std::mem::replace(&mut graph.guide_heading, false);
     let epsilon = match (goal_g != UNREACHED, stop) {
         (false, _) => f64::INFINITY,
         (true, Stop::Optimal) if optimal_at.is_some() || open.is_empty() => 1.0,
@@ -1284,6 +1314,7 @@ pub fn ara_star_with_hand_over(
                 .iter()
                 .map(|Reverse((_, h, id))| (*id, *h))
                 .chain(incons.iter().copied())
+                .map(|(id, h)| (id, if guided { graph.h_of(id) } else { h }))
                 .map(|(id, h)| graph.nodes[id as usize].g as u64 + h as u64)
                 .min()
                 .unwrap_or(goal_g as u64);
