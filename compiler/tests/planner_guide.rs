@@ -25,7 +25,8 @@ fn the_descent_points_at_the_goal_in_the_open_and_along_a_wall_beside_one() {
     let map = GridMap::from_decl(&map_decl("wall", [5.0, 5.0], 0.01, vec![wall]), &|p| std::fs::read(p)).unwrap();
     let terrain = Terrain::new(&map, check_radius(&params, 0.01), params.sole_outer + 0.01, params.flatness);
     let goal = [4.5, 2.5];
-    let h = DistanceToGoal::new(&terrain, goal, 0.1, [goal, goal], 0.1, params.step_over_height, params.sole_outer);
+    let h = DistanceToGoal::new(&terrain, goal, 0.1, [goal, goal], 0.1, params.step_over_height, params.sole_outer)
+        .with_descent();
     // In the open beyond the wall: straight at the goal.
     let d = h.descent(3.5, 1.5).expect("a descent");
     assert!(angle_between(d, (2.5f64 - 1.5).atan2(4.5 - 3.5)) < 0.2, "{d}");

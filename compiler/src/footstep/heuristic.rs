@@ -33,7 +33,8 @@ pub struct DistanceToGoal {
     ny: usize,
     /// Coarse grid distances to the goal disk (m), +∞ where unreachable.
     dist: Vec<f32>,
-    /// Per coarse cell, the bearing of [`DistanceToGoal::descent`] (rad), NaN where none.
+    /// Per coarse cell, the bearing of [`DistanceToGoal::descent`] (rad), NaN where none; empty
+    /// until [`DistanceToGoal::with_descent`].
     descent: Vec<f32>,
     goal: [f64; 2],
     goal_radius: f64,
@@ -249,7 +250,6 @@ impl DistanceToGoal {
                 }
             }
         }
-        let descent = descent_bearings(&dist, nx, ny, (LOOK_AHEAD / cell).round().max(1.0) as usize);
         DistanceToGoal {
             bounded: true,
             origin: map.origin,
@@ -257,7 +257,7 @@ impl DistanceToGoal {
             nx,
             ny,
             dist,
-            descent,
+            descent: Vec::new(),
             goal,
             goal_radius,
             feet,
@@ -318,10 +318,21 @@ impl DistanceToGoal {
         self.lower_bound(x, y).max(own)
     }
 
+    /// The same bound, with the bearings [`DistanceToGoal::descent`] reads (a walk of
+    /// [`LOOK_AHEAD`] down the grid from every cell: only the searches that use them pay for it).
+    pub fn with_descent(mut self) -> DistanceToGoal {
+        if self.bounded {
+            let moves = (LOOK_AHEAD / self.cell).round().max(1.0) as usize;
+            self.descent = descent_bearings(&self.dist, self.nx, self.ny, moves);
+        }
+        self
+    }
+
     /// The way (rad, world) the shortest ankle path from `(x, y)` sets off: the bearing to the
     /// point [`LOOK_AHEAD`] m down the grid's steepest descent (the bearing of one 8-connected
     /// move would only ever be a multiple of 45°); toward the goal on an unbounded floor. `None`
-    /// outside the grid, where no path leaves, and at the goal.
+    /// outside the grid, where no path leaves, at the goal, and without
+    /// [`DistanceToGoal::with_descent`].
     pub fn descent(&self, x: f64, y: f64) -> Option<f64> {
         if !self.bounded {
             return Some((self.goal[1] - y).atan2(self.goal[0] - x));
@@ -331,7 +342,7 @@ impl DistanceToGoal {
         if fx < 0.0 || fy < 0.0 || fx as usize >= self.nx || fy as usize >= self.ny {
             return None;
         }
-        let d = self.descent[fy as usize * self.nx + fx as usize];
+        let d = *self.descent.get(fy as usize * self.nx + fx as usize)?;
         (!d.is_nan()).then_some(d as f64)
     }
 

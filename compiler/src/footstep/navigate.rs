@@ -130,6 +130,9 @@ pub fn navigate(
         params.step_over_height,
         params.sole_inner.max(params.sole_outer),
     );
+    // A*'s weighted first round is ordered by the heading guide too (see `Graph::guide_heading`).
+    let guide = options.heading_guide && options.initial_epsilon > 1.0 && planner != PlannerChoice::Rrt;
+    let heuristic = if guide { heuristic.with_descent() } else { heuristic };
     let (max_expansions, wall) = match options.budget {
         Budget::Expansions { rate, wall_factor } => {
             (options.max_expansions.min((deadline * rate).ceil() as u64).max(1), Some((t0, deadline * wall_factor)))
@@ -179,7 +182,7 @@ pub fn navigate(
             out.first_solution = r.first_plan;
         }
     } else {
-        graph.guide_heading = options.heading_guide && options.initial_epsilon > 1.0;
+        graph.guide_heading = guide;
         let limits = Limits { max_expansions, wall, stagnation, first_plan: false };
         // auto: on stagnation (a local minimum or a narrow passage) the RRT plans from the start
         // stance with the rest of the budget, then A* resumes with what the RRT left, its plan's
