@@ -122,6 +122,27 @@ fn navigate_swings_at(mission: &Mission, tl: &Timeline, t: f64) -> Vec<AvoidedSt
         .collect()
 }
 
+/// What to do about a kick that crosses the support foot or that the leg cannot reach.
+const KICK_HELP: &str =
+    "turn first so the kick points ahead of the robot or out to the kicking foot's side, or kick with the other foot";
+
+/// The diagnostic of a timeline error, on the statement whose phase it is in.
+fn timing_diagnostic(mission: &Mission, e: timeline::TimingError) -> Diagnostic {
+    let span = statement_span(mission, e.statement);
+    match e.kind {
+        TimingErrorKind::Timing => {
+            let gait_span = mission.statements.get(e.statement).map_or(mission.gait.span, |s| s.gait.span);
+            Diagnostic::error(codes::GAIT_TIMING, e.message, span, "in this motion")
+                .with_related(gait_span, "gait timing set here")
+                .with_help("set single_support + double_support = cycle (Tab. 1: 1.4 s + 0.6 s = 2 s)")
+        }
+        TimingErrorKind::KickDirection => {
+            Diagnostic::error(codes::KICK_DIRECTION, e.message, span, "this kick crosses the support foot")
+                .with_help(KICK_HELP)
+        }
+    }
+}
+
 /// The gait, verification and bundle stages for a given footstep plan. `terrain(x, y)` is the
 /// map height (m).
 pub fn compile_plan(
@@ -203,35 +224,10 @@ fn generate_detailed(
     };
     let dt = model.config.control_period;
     let sole = sole_geometry(model);
-    let tl = timeline::build(plan, &gaits, &sole, dt)
-        .map_err(|errs| {
-            errs.into_iter()
-                .map(|e| {
-                    let gait_span = mission.statements.get(e.statement).map_or(mission.gait.span, |s| s.gait.span);
-                    match e.kind {
-                        TimingErrorKind::Timing => Diagnostic::error(
-                            codes::GAIT_TIMING,
-                            e.message,
-                            statement_span(mission, e.statement),
-                            "in this motion",
-                        )
-                        .with_related(gait_span, "gait timing set here")
-                        .with_help("set single_support + double_support = cycle (Tab. 1: 1.4 s + 0.6 s = 2 s)"),
-                        TimingErrorKind::KickDirection => Diagnostic::error(
-                            codes::KICK_DIRECTION,
-                            e.message,
-                            statement_span(mission, e.statement),
-                            "this kick crosses the support foot",
-                        )
-                        .with_help(
-                            "turn first so the kick points ahead of the robot or out to the kicking foot's side, \
-                         or kick with the other foot",
-                        ),
-                    }
-                })
-                .collect::<Vec<_>>()
-        })
-        .map_err(|diagnostics| Rejection { diagnostics, swings: Vec::new() })?;
+    let tl = timeline::build(plan, &gaits, &sole, dt).map_err(|errs| Rejection {
+        diagnostics: errs.into_iter().map(|e| timing_diagnostic(mission, e)).collect(),
+        swings: Vec::new(),
+    })?;
     let arm = |k: usize| {
         let st = tl.phases[tl.phase_at(k as f64 * dt)].statement;
         gaits.get(st).or(gaits.first()).is_none_or(|g| g.arm_swing)
@@ -250,10 +246,7 @@ fn generate_detailed(
         let statement = mission.statements.get(st);
         let level = statement.is_some_and(|s| s.gait.sole_mode == language::ir::SoleMode::Level);
         let help = match statement.map(|s| &s.motion) {
-            _ if kick => {
-                "turn first so the kick points ahead of the robot or out to the kicking foot's side, or kick with \
-                 the other foot"
-            }
+            _ if kick => KICK_HELP,
             // The treads or the platform's edge set these steps, not `step_length`.
             Some(IrMotion::Stairs { .. } | IrMotion::Platform { .. }) if level => {
                 "these treads ask for steps or rises beyond the legs with level soles: climb with heel-toe soles \

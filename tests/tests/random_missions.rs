@@ -192,10 +192,16 @@ fn run(text: &str) -> (bool, usize, Vec<&'static str>) {
     (true, built, codes)
 }
 
+/// How many missions a campaign draws (`RANDOM_MISSIONS`, else `default`) and its seed
+/// (`RANDOM_SEED`).
+fn campaign(default: u64) -> (u64, u64) {
+    let var = |name: &str| std::env::var(name).ok().and_then(|v| v.parse().ok());
+    (var("RANDOM_MISSIONS").unwrap_or(default), var("RANDOM_SEED").unwrap_or(0x7481_9c2d))
+}
+
 #[test]
 fn random_missions_end_in_a_bundle_or_located_errors() {
-    let count: u64 = std::env::var("RANDOM_MISSIONS").ok().and_then(|v| v.parse().ok()).unwrap_or(12);
-    let seed: u64 = std::env::var("RANDOM_SEED").ok().and_then(|v| v.parse().ok()).unwrap_or(0x7481_9c2d);
+    let (count, seed) = campaign(12);
     let mut rng = Rng(compiler::footstep::rrt::Rng::new(seed));
     let (mut accepted, mut built) = (0, 0);
     let mut codes = std::collections::BTreeMap::<&str, usize>::new();
@@ -251,8 +257,7 @@ fn navigation(rng: &mut Rng) -> String {
 /// verifier, which plan again around the swings they reject.
 #[test]
 fn random_navigations_build_or_fail_in_the_planner() {
-    let count: u64 = std::env::var("RANDOM_MISSIONS").ok().and_then(|v| v.parse().ok()).unwrap_or(6);
-    let seed: u64 = std::env::var("RANDOM_SEED").ok().and_then(|v| v.parse().ok()).unwrap_or(0x7481_9c2d);
+    let (count, seed) = campaign(6);
     let mut rng = Rng(compiler::footstep::rrt::Rng::new(seed));
     let mut built = 0;
     let mut codes = std::collections::BTreeMap::<&str, usize>::new();

@@ -401,6 +401,8 @@ pub struct Graph<'a> {
     sole_radius: f64,
     pub rejects: RejectStats,
     max_swing: f64,
+    /// The model's largest heading change per step (rad), for the heading guide.
+    turn_per_step: f64,
     /// The free-space approach bound, when it holds for this goal region, and whether the
     /// heuristic uses it now (from ARA*'s second round on, see [`ara_star_with_hand_over`]).
     approach: Option<&'a ApproachTable>,
@@ -464,6 +466,7 @@ impl<'a> Graph<'a> {
             sole_radius: params.sole_radius(),
             rejects: RejectStats::default(),
             max_swing: model.max_swing(),
+            turn_per_step: model.max_turn_bins().max(1) as f64 * model.bin_angle(),
             approach: None,
             approach_on: false,
             goal_frame: goal_frame(goal),
@@ -505,6 +508,7 @@ impl<'a> Graph<'a> {
             sole_radius: self.sole_radius,
             rejects: RejectStats::default(),
             max_swing: self.max_swing,
+            turn_per_step: self.turn_per_step,
             approach: self.approach.filter(|t| t.fits(goal.tolerance, goal.yaw_tolerance)),
             approach_on: false,
             goal_frame: goal_frame(goal),
@@ -710,8 +714,7 @@ impl<'a> Graph<'a> {
             return 0;
         }
         let Some(down) = self.heuristic.descent(f.x, f.y) else { return 0 };
-        let turn_per_step = self.model.max_turn_bins().max(1) as f64 * self.bin;
-        let steps = wrap(down - f.yaw).abs() / turn_per_step;
+        let steps = wrap(down - f.yaw).abs() / self.turn_per_step;
         (fade * steps * self.options.costs.step as f64).round() as u64
     }
 
