@@ -61,7 +61,7 @@ fn rrt_solves_the_narrow_passage_and_the_local_minima() {
         [("narrow", scenario("narrow").unwrap()), ("minimum", scenario("minimum").unwrap()), ("trap", trap())]
     {
         // 0.6 s = 60 000 expansions at the rated 100 000/s (the default seed needs 45 k on
-        // `narrow`: its extensions check swings lazily, so they take more, cheaper expansions).
+        // `narrow` without the bridge test's targets, 5.1 k with them).
         let (map, out) = plan(decl, PlannerChoice::Rrt, 0.6);
         assert_reaches_goal(name, &map, &out);
         let report = &out.plan.navigation[0];
@@ -88,6 +88,28 @@ fn rrt_gets_through_with_any_seed_not_only_the_default_one() {
             let out = plan_mission_detailed(&m, &map, &FootstepParams::default(), &options);
             assert_reaches_goal(&format!("{name}, seed {seed}"), &map, &out);
         }
+    }
+}
+
+#[test]
+fn bridge_test_finds_the_gap_and_no_corner() {
+    let params = FootstepParams::default();
+    let half = params.sole_inner.max(params.sole_outer);
+    let points = |decl: MapDecl| {
+        let map = GridMap::from_decl(&decl, &|p| std::fs::read(p)).unwrap();
+        let terrain = Terrain::new(&map, check_radius(&params, map.resolution), half + map.resolution, params.flatness);
+        let h = DistanceToGoal::new(&terrain, [GOAL.x, GOAL.y], 0.1, [[GOAL.x, GOAL.y]; 2], 0.1, 0.03, half);
+        h.narrow_passages(&terrain)
+    };
+    // `narrow`: a 0.2 m thick wall at x = 2.5 m with its 0.4 m gap at y 3.3 … 3.7 m.
+    let gap = points(scenario("narrow").unwrap());
+    assert!(gap.len() >= 10, "{} points", gap.len());
+    for p in &gap {
+        assert!((2.3..=2.7).contains(&p[0]) && (3.3..=3.7).contains(&p[1]), "{p:?} is not in the gap");
+    }
+    // The U and the cup have corners, and passages a metre wide or more: none is narrow.
+    for (name, decl) in [("minimum", scenario("minimum").unwrap()), ("trap", trap())] {
+        assert_eq!(points(decl), Vec::<[f64; 2]>::new(), "{name}");
     }
 }
 

@@ -288,6 +288,53 @@ impl DistanceToGoal {
         }
     }
 
+    /// Points in narrow passages, by the bridge test (Hsu et al., 2003): segments from every
+    /// blocked coarse cell that borders a passable one, at `BRIDGE_BEARINGS` bearings and
+    /// `BRIDGE_LENGTHS` lengths from `BRIDGE_MIN` to `BRIDGE_MAX`. Where the far end is blocked
+    /// too, the midpoint is a flat point from which the goal is reachable, and the space is
+    /// passable across the segment both ways for `BRIDGE_THROUGH` of its length (not a corner,
+    /// where one way ends in the corner within half the length), the midpoint lies in a passage
+    /// narrower than the segment. Row-major order; empty on an unbounded map.
+    pub fn narrow_passages(&self, terrain: &Terrain) -> Vec<[f64; 2]> {
+        const BRIDGE_MIN: f64 = 0.2;
+        const BRIDGE_MAX: f64 = 0.8;
+        const BRIDGE_LENGTHS: usize = 4;
+        const BRIDGE_BEARINGS: usize = 16;
+        const BRIDGE_THROUGH: f64 = 0.75;
+        let nx = self.nx;
+        let free = |x: usize, y: usize| self.dist[y * nx + x].is_finite();
+        let passable = |p: [f64; 2]| self.lower_bound(p[0], p[1]).is_finite();
+        let mut out = Vec::new();
+        for y in 0..self.ny {
+            for x in 0..nx {
+                let borders = (x > 0 && free(x - 1, y))
+                    || (x + 1 < nx && free(x + 1, y))
+                    || (y > 0 && free(x, y - 1))
+                    || (y + 1 < self.ny && free(x, y + 1));
+                if free(x, y) || !borders {
+                    continue;
+                }
+                let a = [self.origin[0] + (x as f64 + 0.5) * self.cell, self.origin[1] + (y as f64 + 0.5) * self.cell];
+                for k in 0..BRIDGE_BEARINGS {
+                    let (s, c) = (k as f64 * std::f64::consts::TAU / BRIDGE_BEARINGS as f64).sin_cos();
+                    for j in 0..BRIDGE_LENGTHS {
+                        let length = BRIDGE_MIN + (BRIDGE_MAX - BRIDGE_MIN) * j as f64 / (BRIDGE_LENGTHS - 1) as f64;
+                        let mid = [a[0] + length / 2.0 * c, a[1] + length / 2.0 * s];
+                        let across = |t: f64| [mid[0] - s * t, mid[1] + c * t];
+                        let t = BRIDGE_THROUGH * length;
+                        if !passable([a[0] + length * c, a[1] + length * s])
+                            && [0.0, t, -t, t / 2.0, -t / 2.0].into_iter().all(|t| passable(across(t)))
+                            && terrain.flat_window(mid[0], mid[1]).is_some()
+                        {
+                            out.push(mid);
+                        }
+                    }
+                }
+            }
+        }
+        out
+    }
+
     /// A lower bound (m) on the length of any ankle path from `(x, y)` into the goal disk;
     /// `+∞` if none exists.
     #[inline]

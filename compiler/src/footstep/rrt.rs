@@ -3,7 +3,8 @@
 //! The tree's vertices are footstep states (support foot, swing foot) and its edges footstep
 //! sequences of the same transition model as A* (same lattice, validity, dynamic calling and
 //! step-change placements). Each iteration draws a target (the goal with probability
-//! `GOAL_BIAS`, else a uniform point of the map that a sole could stand on), picks the tree
+//! `GOAL_BIAS`, else a point in a narrow passage that the bridge test found (`BRIDGE_SHARE`),
+//! else a uniform point of the map that a sole could stand on), picks the tree
 //! vertex whose stance midpoint is nearest to it, steers toward it by at most `STEER` metres and
 //! extends with a small weighted A* (ε = 3, `EXTEND_EXPANSIONS`, straight-line heuristic, any
 //! heading) toward that point: the state it gets closest to becomes a new vertex when it made
@@ -52,6 +53,10 @@ const DUPLICATE: f64 = 0.03;
 const DUPLICATE_YAW: f64 = 0.1;
 /// Draws of a free target before falling back to the goal.
 const TARGET_TRIES: usize = 16;
+/// Share of the non-goal targets drawn from the narrow-passage points of the bridge test
+/// ([`DistanceToGoal::narrow_passages`]); 0.5 beat 0.3 and 0.8 over 30 seeds on `narrow`
+/// (median expansions to the first plan 10.7 k, 11.2 k, 21.0 k).
+const BRIDGE_SHARE: f64 = 0.5;
 
 /// SplitMix64.
 pub struct Rng(u64);
@@ -109,6 +114,9 @@ impl Vertex {
 /// states (support, swing foot pairs); `bounds` is the sampling box `[x0, y0, x1, y1]`.
 pub fn rrt(graph: &mut Graph, roots: &[u32], limits: Limits, seed: u64, bounds: [f64; 4], t0: Instant) -> RrtResult {
     let mut rng = Rng::new(seed);
+    // Uniform targets almost never fall inside a narrow gap; these do, so an extension aims into
+    // the gap instead of at the wall beside it.
+    let narrow = graph.heuristic.narrow_passages(graph.terrain);
     let mut tree: Vec<Vertex> = roots
         .iter()
         .map(|&r| Vertex {
@@ -159,7 +167,7 @@ pub fn rrt(graph: &mut Graph, roots: &[u32], limits: Limits, seed: u64, bounds: 
         {
             break Stop::Budget;
         }
-        let target = sample(graph, &mut rng, bounds, [goal.x, goal.y]);
+        let target = sample(graph, &mut rng, bounds, &narrow, [goal.x, goal.y]);
         let mut near = 0usize;
         let mut best = f64::INFINITY;
         for (i, v) in tree.iter().enumerate() {
@@ -250,11 +258,15 @@ fn geodesic(h: &DistanceToGoal, p: [f64; 2]) -> f64 {
     h.lower_bound(p[0], p[1])
 }
 
-/// A target: the goal with probability [`GOAL_BIAS`], else a uniform point of `bounds` where
-/// the navigate's heuristic says a foot can reach the goal (tried [`TARGET_TRIES`] times).
-fn sample(graph: &Graph, rng: &mut Rng, bounds: [f64; 4], goal: [f64; 2]) -> [f64; 2] {
+/// A target: the goal with probability [`GOAL_BIAS`], else (by [`BRIDGE_SHARE`]) one of the
+/// `narrow` passage points, else a uniform point of `bounds` where the navigate's heuristic
+/// says a foot can reach the goal (tried [`TARGET_TRIES`] times).
+fn sample(graph: &Graph, rng: &mut Rng, bounds: [f64; 4], narrow: &[[f64; 2]], goal: [f64; 2]) -> [f64; 2] {
     if rng.unit() < GOAL_BIAS {
         return goal;
+    }
+    if !narrow.is_empty() && rng.unit() < BRIDGE_SHARE {
+        return narrow[((rng.unit() * narrow.len() as f64) as usize).min(narrow.len() - 1)];
     }
     for _ in 0..TARGET_TRIES {
         let p = [bounds[0] + rng.unit() * (bounds[2] - bounds[0]), bounds[1] + rng.unit() * (bounds[3] - bounds[1])];
