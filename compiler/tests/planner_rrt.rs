@@ -99,18 +99,32 @@ fn bridge_test_finds_the_gap_and_no_corner() {
         let map = GridMap::from_decl(&decl, &|p| std::fs::read(p)).unwrap();
         let terrain = Terrain::new(&map, check_radius(&params, map.resolution), half + map.resolution, params.flatness);
         let h = DistanceToGoal::new(&terrain, [GOAL.x, GOAL.y], 0.1, [[GOAL.x, GOAL.y]; 2], 0.1, 0.03, half);
-        h.narrow_passages(&terrain)
+        (h.narrow_passages(&terrain), h)
     };
     // `narrow`: a 0.2 m thick wall at x = 2.5 m with its 0.4 m gap at y 3.3 … 3.7 m.
-    let gap = points(scenario("narrow").unwrap());
+    let (gap, _) = points(scenario("narrow").unwrap());
     assert!(gap.len() >= 10, "{} points", gap.len());
     for p in &gap {
         assert!((2.3..=2.7).contains(&p[0]) && (3.3..=3.7).contains(&p[1]), "{p:?} is not in the gap");
     }
     // The U and the cup have corners, and passages a metre wide or more: none is narrow.
     for (name, decl) in [("minimum", scenario("minimum").unwrap()), ("trap", trap())] {
-        assert_eq!(points(decl), Vec::<[f64; 2]>::new(), "{name}");
+        assert_eq!(points(decl).0, Vec::<[f64; 2]>::new(), "{name}");
     }
+    // A second gap 3 m beyond the goal is narrow too, but off the route: the RRT aims only at
+    // the passages on a route at most 1.5 times the geodesic bound (plus 0.5 m) long.
+    let mut decl = scenario("narrow").unwrap();
+    decl.size = [9.0, 5.0];
+    decl.features.extend([wall(7.5, 1.65, 0.2, 3.3), wall(7.5, 4.35, 0.2, 1.3)]);
+    let (all, h) = points(decl);
+    let stance = [
+        Foothold { foot: Foot::Left, x: START.x, y: START.y + 0.05, z: 0.0, yaw: 0.0 },
+        Foothold { foot: Foot::Right, x: START.x, y: START.y - 0.05, z: 0.0, yaw: 0.0 },
+    ];
+    let kept = compiler::footstep::rrt::passages_on_route(&h, &all, stance);
+    assert!(all.iter().any(|p| p[0] > 7.0), "the far gap is narrow");
+    assert_eq!(kept.len(), gap.len(), "{kept:?}");
+    assert!(kept.iter().all(|p| p[0] < 3.0), "{kept:?}");
 }
 
 #[test]

@@ -57,6 +57,8 @@ const TARGET_TRIES: usize = 16;
 /// ([`DistanceToGoal::narrow_passages`]); 0.5 beat 0.3 and 0.8 over 30 seeds on `narrow`
 /// (median expansions to the first plan 10.7 k, 11.2 k, 21.0 k).
 const BRIDGE_SHARE: f64 = 0.5;
+const ROUTE_SLACK: f64 = 1.5;
+const ROUTE_MARGIN: f64 = 0.5;
 
 /// SplitMix64.
 pub struct Rng(u64);
@@ -117,6 +119,7 @@ pub fn rrt(graph: &mut Graph, roots: &[u32], limits: Limits, seed: u64, bounds: 
     // Uniform targets almost never fall inside a narrow gap; these do, so an extension aims into
     // the gap instead of at the wall beside it.
     let narrow = graph.heuristic.narrow_passages(graph.terrain);
+    let narrow = passages_on_route(graph.heuristic, &narrow, [graph.hold(roots[0]), graph.other_foot(roots[0])]);
     let mut tree: Vec<Vertex> = roots
         .iter()
         .map(|&r| Vertex {
@@ -275,6 +278,17 @@ fn sample(graph: &Graph, rng: &mut Rng, bounds: [f64; 4], narrow: &[[f64; 2]], g
         }
     }
     goal
+}
+
+/// The passage points on a route from the stance `[a, b]` at most `ROUTE_SLACK` times (plus
+/// `ROUTE_MARGIN`) as long as the geodesic bound from there: a passage between a box and the far
+/// edge of the map would otherwise draw the tree away from the goal as strongly as the one it
+/// must go through (a random campaign, seed 99, lost 4 of 400 navigations to the deadline so).
+pub fn passages_on_route(h: &DistanceToGoal, points: &[[f64; 2]], [a, b]: [Foothold; 2]) -> Vec<[f64; 2]> {
+    let start = [(a.x + b.x) / 2.0, (a.y + b.y) / 2.0];
+    let direct = geodesic(h, start);
+    let slack = ROUTE_SLACK * direct + ROUTE_MARGIN;
+    points.iter().copied().filter(|p| (p[0] - start[0]).hypot(p[1] - start[1]) + geodesic(h, *p) <= slack).collect()
 }
 
 /// Footholds with their swing heights, and the path cost.
