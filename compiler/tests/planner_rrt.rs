@@ -159,6 +159,27 @@ fn remaining(start: [Foothold; 2], steps: &[Foothold]) -> Vec<([Foothold; 2], [f
     out
 }
 
+/// The heuristic a navigate from `START` to `GOAL` plans with.
+fn navigate_heuristic(
+    terrain: &Terrain,
+    params: &FootstepParams,
+    model: &TransitionModel,
+    options: &PlanOptions,
+) -> DistanceToGoal {
+    let gf = goal_footholds(model, GOAL);
+    let foot_radius =
+        options.goal_tolerance + model.nominal_width / 2.0 * options.goal_yaw_tolerance + 1.5 * model.position;
+    DistanceToGoal::new(
+        terrain,
+        [GOAL.x, GOAL.y],
+        model.nominal_width / 2.0 + model.position + options.goal_tolerance,
+        [[gf[0].x, gf[0].y], [gf[1].x, gf[1].y]],
+        foot_radius,
+        params.step_over_height,
+        params.sole_inner.max(params.sole_outer),
+    )
+}
+
 #[test]
 fn heuristic_bound_holds_next_to_walls_and_sees_the_foot_width() {
     let params = FootstepParams::default();
@@ -172,18 +193,7 @@ fn heuristic_bound_holds_next_to_walls_and_sees_the_foot_width() {
     ] {
         let map = GridMap::from_decl(&decl, &|p| std::fs::read(p)).unwrap();
         let terrain = Terrain::new(&map, check_radius(&params, map.resolution), half + map.resolution, params.flatness);
-        let gf = goal_footholds(&model, GOAL);
-        let foot_radius =
-            options.goal_tolerance + model.nominal_width / 2.0 * options.goal_yaw_tolerance + 1.5 * model.position;
-        let h = DistanceToGoal::new(
-            &terrain,
-            [GOAL.x, GOAL.y],
-            model.nominal_width / 2.0 + model.position + options.goal_tolerance,
-            [[gf[0].x, gf[0].y], [gf[1].x, gf[1].y]],
-            foot_radius,
-            params.step_over_height,
-            half,
-        );
+        let h = navigate_heuristic(&terrain, &params, &model, &options);
         let m = mission(Some(decl), START, vec![nav(GOAL, planner, deadline)]);
         let out = plan_mission_detailed(&m, &map, &params, &options);
         assert!(out.diagnostics.is_empty(), "{name}: {:?}", out.diagnostics);
@@ -346,4 +356,36 @@ fn a_lazy_search_keeps_a_path_only_up_to_its_first_blocked_swing() {
         }
     }
     assert!(cut > 0, "no state of {} was reached over a blocked swing", graph.nodes.len());
+}
+
+/// In front of the local minimum's cup A* soon stops getting closer and creeps along the wall a
+/// few millimetres at a time: that is not progress, so the stagnation window (3 000 expansions)
+/// ends the search long before the no-plan limit of two windows (6 000), where it ended when
+/// any closer state counted.
+#[test]
+fn creeping_along_a_wall_is_stagnation() {
+    use compiler::footstep::search::{Goal, Graph, Limits, Stop, ara_star};
+    let params = FootstepParams::default();
+    let model = TransitionModel::stdlib("thbip2").unwrap();
+    let options = PlanOptions::default();
+    let decl = scenario("minimum").unwrap();
+    let map = GridMap::from_decl(&decl, &|p| std::fs::read(p)).unwrap();
+    let half = params.sole_inner.max(params.sole_outer);
+    let terrain = Terrain::new(&map, check_radius(&params, map.resolution), half + map.resolution, params.flatness);
+    let heuristic = navigate_heuristic(&terrain, &params, &model, &options).with_descent();
+    let region = Goal { pose: GOAL, tolerance: options.goal_tolerance, yaw_tolerance: options.goal_yaw_tolerance };
+    let mut graph = Graph::new(&terrain, &params, &model, &options, &heuristic, region);
+    graph.guide_heading = true;
+    let start = [
+        Foothold { foot: Foot::Left, x: START.x, y: START.y + 0.05, z: 0.0, yaw: 0.0 },
+        Foothold { foot: Foot::Right, x: START.x, y: START.y - 0.05, z: 0.0, yaw: 0.0 },
+    ];
+    let roots: Vec<u32> =
+        [(start[1], start[0]), (start[0], start[1])].iter().filter_map(|(s, o)| graph.add_root(*s, *o).ok()).collect();
+    let window = 3_000;
+    let limits = Limits { max_expansions: 100_000, wall: None, stagnation: Some(window), first_plan: false };
+    let r = ara_star(&mut graph, &roots, limits, std::time::Instant::now());
+    assert_eq!(r.stop, Stop::Stagnated);
+    assert!(r.goal.is_none());
+    assert!(graph.expansions < 2 * window - 1_000, "stagnated after {} expansions", graph.expansions);
 }

@@ -212,7 +212,8 @@ pub struct PlanOptions {
     pub goal_yaw_tolerance: f64,
     /// Seed of the RRT's random numbers.
     pub seed: u64,
-    /// `auto` switches to RRT after this many expansions without getting closer to the goal.
+    /// `auto` switches to RRT after this many expansions without getting closer to the goal (by a
+    /// fifth of a step's cost).
     pub stagnation_expansions: u64,
     /// Per-step cost terms (integer units; one step costs `step_cost`).
     pub costs: StepCosts,

@@ -1162,6 +1162,12 @@ pub fn ara_star_with_hand_over(
     let mut closest = roots.first().copied().unwrap_or(0);
     let mut closest_h = UNREACHED;
     let mut last_progress = graph.expansions;
+    let mut progress_h = UNREACHED;
+    // Progress for the stagnation window: a state closer by a fifth of a step's cost. Creeping
+    // along a wall a few millimetres at a time is not (any closer state counted before: auto
+    // handed `minimum` over after 6 k expansions instead of 3 k; over 30 seeds the first plans
+    // under auto came after a median of 20.7 k → 17.9 k expansions there, narrow 15.8 k → 13.8 k).
+    let min_progress = opts.costs.step / 5;
     let mut open: BinaryHeap<Reverse<(u32, u32, u32)>> = BinaryHeap::new();
     // INCONS: (node, h) of states improved after they were closed in this round.
     let mut incons: Vec<(u32, u32)> = Vec::new();
@@ -1204,12 +1210,14 @@ pub fn ara_star_with_hand_over(
                 continue; // reached over a swing taken on trust, which is blocked: not expanded
             }
             let g = graph.nodes[id as usize].g;
-            if h < closest_h || (h == closest_h && g < graph.nodes[closest as usize].g) {
-                if h < closest_h {
-                    last_progress = graph.expansions;
-                }
+            let new_best = h < closest_h;
+            if new_best || (h == closest_h && g < graph.nodes[closest as usize].g) {
                 closest_h = h;
                 closest = id;
+            }
+            if h.saturating_add(min_progress) <= progress_h {
+                progress_h = h;
+                last_progress = graph.expansions;
             }
             // Stagnation: no better state for a window, or no plan after two windows' worth of
             // slow progress (a narrow passage draws A* along the wall for a long time).
@@ -1228,8 +1236,7 @@ pub fn ara_star_with_hand_over(
                     goal_g = goal_g.min(c.min(UNREACHED as u64 - 1) as u32);
                 }
             }
-            if best_goal.is_none() && closest == id && last_progress == graph.expansions && graph.near_goal_for_shot(id)
-            {
+            if best_goal.is_none() && new_best && graph.near_goal_for_shot(id) {
                 // A new best state near the goal: try to finish greedily (see `goal_shot`).
                 if let Some((s, g)) = goal_shot(graph, id, eps, &mut open, &mut incons, &mut succ)
                     && g < goal_g
