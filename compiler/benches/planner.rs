@@ -189,8 +189,9 @@ fn print(name: &str, map: &GridMap, approach: &ApproachTable, planner: PlannerCh
 }
 
 /// The RRT draws random targets: one seed's first plan says little. Over `PLANNER_SEEDS` seeds
-/// (default 9; `PlanOptions::seed` = 1 + 7919·s), the median and worst time and the median
-/// expansions to the first plan, and how many seeds found none within the deadline (at most 1 s).
+/// (default 9; `PlanOptions::seed` = 1 + 7919·s), the median and worst time and expansions to
+/// the first plan, and how many seeds found none within the deadline (at most 1 s, as the
+/// navigate's expansion budget).
 fn seed_table(approach: &ApproachTable) {
     let seeds: u64 = std::env::var("PLANNER_SEEDS").ok().and_then(|v| v.parse().ok()).unwrap_or(9);
     let rows: Vec<(&str, PlannerChoice)> = ["narrow", "minimum"]
@@ -203,10 +204,10 @@ fn seed_table(approach: &ApproachTable) {
     }
     let deadline = env_deadline().min(1.0);
     println!();
-    println!("First plan over {seeds} seeds (deadline {deadline} s):");
+    println!("First plan over {seeds} seeds (deadline {deadline} s = {:.0} expansions):", deadline * 1e5);
     println!();
-    println!("| scenario | planner | median ms | worst ms | median first exp | no plan |");
-    println!("|----------|---------|-----------|----------|------------------|---------|");
+    println!("| scenario | planner | median ms | worst ms | median first exp | worst first exp | no plan |");
+    println!("|----------|---------|-----------|----------|------------------|-----------------|---------|");
     let params = FootstepParams::default();
     let model = TransitionModel::stdlib("thbip2").unwrap();
     for (name, planner) in rows {
@@ -214,7 +215,9 @@ fn seed_table(approach: &ApproachTable) {
         let terrain = terrain(&map, &params);
         let mut firsts = Vec::new();
         for s in 0..seeds {
-            let options = PlanOptions { budget: Budget::WallClock, seed: 1 + 7919 * s, ..PlanOptions::default() };
+            // The navigate's own expansion budget (deadline × 100 000/s): a loaded moment cannot
+            // cut a seed short, and the expansions are the same on every run.
+            let options = PlanOptions { seed: 1 + 7919 * s, ..PlanOptions::default() };
             let stance = stance(START, 0.10);
             let out = navigate(
                 &terrain,
@@ -233,12 +236,14 @@ fn seed_table(approach: &ApproachTable) {
         }
         let failed = seeds as usize - firsts.len();
         if firsts.is_empty() {
-            println!("| {name} | {planner:?} | — | — | — | {failed} |");
+            println!("| {name} | {planner:?} | — | — | — | — | {failed} |");
             continue;
         }
         let worst = firsts.iter().map(|f| f.1).fold(0.0, f64::max);
+        // Expansions do not depend on the machine's load, milliseconds do.
+        let worst_expansions = firsts.iter().map(|f| f.0).max().unwrap_or(0);
         println!(
-            "| {name} | {planner:?} | {} | {} | {:.0} | {failed} |",
+            "| {name} | {planner:?} | {} | {} | {:.0} | {worst_expansions} | {failed} |",
             ms(Some(median(firsts.iter().map(|f| f.1).collect()))),
             ms(Some(worst)),
             median(firsts.iter().map(|f| f.0 as f64).collect()),
