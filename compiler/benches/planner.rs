@@ -12,13 +12,12 @@
 #![allow(unsafe_code)]
 
 use compiler::footstep::approach::ApproachTable;
+use compiler::footstep::lower::planning_terrain;
 use compiler::footstep::navigate::navigate;
 use compiler::footstep::scenarios::{GOAL, SCENARIOS, START, map_decl, scenario};
-use compiler::footstep::validity::check_radius;
 use compiler::footstep::{Budget, FootstepParams, PlanOptions, TransitionModel};
 use compiler::plan::Foothold;
 use compiler::world::GridMap;
-use compiler::world::terrain::Terrain;
 use language::ir::{Feature, FeatureKind, Foot, PlannerChoice, Pose2};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -80,16 +79,6 @@ fn stance(p: Pose2, w: f64) -> [Foothold; 2] {
     })
 }
 
-/// The per-map precomputation, as `plan_mission` makes it.
-fn terrain<'a>(map: &'a GridMap, params: &FootstepParams) -> Terrain<'a> {
-    Terrain::new(
-        map,
-        check_radius(params, map.resolution),
-        params.sole_inner.max(params.sole_outer) + map.resolution,
-        params.flatness,
-    )
-}
-
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(|a, b| a.partial_cmp(b).unwrap());
     v[v.len() / 2]
@@ -124,7 +113,7 @@ fn run(
     let options = PlanOptions { budget: Budget::WallClock, ..PlanOptions::default() };
     let base = reset_peak();
     let t = Instant::now();
-    let terrain = terrain(map, &params);
+    let terrain = planning_terrain(map, &params);
     let pre = t.elapsed().as_secs_f64();
     let pre_mem = PEAK.load(Ordering::Relaxed) - base;
     let mut rows = Vec::new();
@@ -204,7 +193,8 @@ fn seed_table(approach: &ApproachTable) {
     }
     let deadline = env_deadline().min(1.0);
     println!();
-    println!("First plan over {seeds} seeds (deadline {deadline} s = {:.0} expansions):", deadline * 1e5);
+    let Budget::Expansions { rate, .. } = PlanOptions::default().budget else { unreachable!("an expansion budget") };
+    println!("First plan over {seeds} seeds (deadline {deadline} s = {:.0} expansions):", deadline * rate);
     println!();
     println!("| scenario | planner | median ms | worst ms | median first exp | worst first exp | no plan |");
     println!("|----------|---------|-----------|----------|------------------|-----------------|---------|");
@@ -212,10 +202,10 @@ fn seed_table(approach: &ApproachTable) {
     let model = TransitionModel::stdlib("thbip2").unwrap();
     for (name, planner) in rows {
         let map = GridMap::from_decl(&scenario(name).unwrap(), &|p| std::fs::read(p)).unwrap();
-        let terrain = terrain(&map, &params);
+        let terrain = planning_terrain(&map, &params);
         let mut firsts = Vec::new();
         for s in 0..seeds {
-            // The navigate's own expansion budget (deadline × 100 000/s): a loaded moment cannot
+            // The navigate's own expansion budget (deadline × rate): a loaded moment cannot
             // cut a seed short, and the expansions are the same on every run.
             let options = PlanOptions { seed: 1 + 7919 * s, ..PlanOptions::default() };
             let stance = stance(START, 0.10);

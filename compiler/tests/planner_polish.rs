@@ -6,21 +6,16 @@ mod common;
 
 use compiler::footstep::approach::ApproachTable;
 use compiler::footstep::heuristic::DistanceToGoal;
+use compiler::footstep::lower::planning_terrain;
 use compiler::footstep::navigate::navigate;
 use compiler::footstep::polish::polish_finish;
 use compiler::footstep::scenarios::{GOAL, START, map_decl, scenario};
 use compiler::footstep::search::{Goal, Graph};
-use compiler::footstep::validity::check_radius;
 use compiler::footstep::{FootstepParams, PlanOptions, TransitionModel};
 use compiler::plan::{Action, Foothold, MotionPlan, PlannedAction};
 use compiler::world::GridMap;
-use compiler::world::terrain::Terrain;
 use language::ir::{Foot, PlannerChoice, Pose2};
 use std::time::Instant;
-
-fn terrain<'a>(map: &'a GridMap, p: &FootstepParams) -> Terrain<'a> {
-    Terrain::new(map, check_radius(p, map.resolution), p.sole_inner.max(p.sole_outer) + map.resolution, p.flatness)
-}
 
 fn stance(x: f64, y: f64) -> [Foothold; 2] {
     let at = |foot, dy| Foothold { foot, x, y: y + dy, z: 0.0, yaw: 0.0 };
@@ -35,7 +30,7 @@ fn a_shuffling_finish_is_replaced_by_a_cheaper_valid_one() {
     let model = TransitionModel::stdlib("thbip2").unwrap();
     let options = PlanOptions::default();
     let map = GridMap::from_decl(&map_decl("empty", [3.0, 3.0], 0.01, vec![]), &|p| std::fs::read(p)).unwrap();
-    let terrain = terrain(&map, &params);
+    let terrain = planning_terrain(&map, &params);
     let goal = Pose2 { x: 1.6, y: 1.5, yaw: 0.0 };
     let heuristic = DistanceToGoal::straight([goal.x, goal.y], 0.1, 0.05);
     let approach = ApproachTable::for_options(&model, &options);
@@ -84,7 +79,7 @@ fn polishing_lowers_the_cost_of_budget_limited_plans_and_keeps_their_way() {
         [("minimum", PlannerChoice::Auto), ("narrow", PlannerChoice::Auto), ("narrow", PlannerChoice::AStar)]
     {
         let map = GridMap::from_decl(&scenario(name).unwrap(), &|p| std::fs::read(p)).unwrap();
-        let terrain = terrain(&map, &params);
+        let terrain = planning_terrain(&map, &params);
         let start = stance(START.x, START.y);
         let plan = |polish: bool| {
             let options = PlanOptions { polish, ..PlanOptions::default() };

@@ -5,9 +5,10 @@
 mod common;
 
 use compiler::footstep::heuristic::DistanceToGoal;
+use compiler::footstep::lower::planning_terrain;
 use compiler::footstep::navigate::goal_footholds;
 use compiler::footstep::scenarios::*;
-use compiler::footstep::validity::{check_radius, swing_clearance_swept};
+use compiler::footstep::validity::swing_clearance_swept;
 use compiler::footstep::*;
 use compiler::plan::{Action, Foothold};
 use compiler::world::GridMap;
@@ -97,7 +98,7 @@ fn bridge_test_finds_the_gap_and_no_corner() {
     let half = params.sole_inner.max(params.sole_outer);
     let points = |decl: MapDecl| {
         let map = GridMap::from_decl(&decl, &|p| std::fs::read(p)).unwrap();
-        let terrain = Terrain::new(&map, check_radius(&params, map.resolution), half + map.resolution, params.flatness);
+        let terrain = planning_terrain(&map, &params);
         let h = DistanceToGoal::new(&terrain, [GOAL.x, GOAL.y], 0.1, [[GOAL.x, GOAL.y]; 2], 0.1, 0.03, half);
         (h.narrow_passages(&terrain), h)
     };
@@ -117,10 +118,7 @@ fn bridge_test_finds_the_gap_and_no_corner() {
     decl.size = [9.0, 5.0];
     decl.features.extend([wall(7.5, 1.65, 0.2, 3.3), wall(7.5, 4.35, 0.2, 1.3)]);
     let (all, h) = points(decl);
-    let stance = [
-        Foothold { foot: Foot::Left, x: START.x, y: START.y + 0.05, z: 0.0, yaw: 0.0 },
-        Foothold { foot: Foot::Right, x: START.x, y: START.y - 0.05, z: 0.0, yaw: 0.0 },
-    ];
+    let stance = goal_footholds(&TransitionModel::stdlib("thbip2").unwrap(), START);
     let kept = compiler::footstep::rrt::passages_on_route(&h, &all, stance);
     assert!(all.iter().any(|p| p[0] > 7.0), "the far gap is narrow");
     assert_eq!(kept.len(), gap.len(), "{kept:?}");
@@ -192,7 +190,7 @@ fn heuristic_bound_holds_next_to_walls_and_sees_the_foot_width() {
         ("trap", trap(), PlannerChoice::Rrt, 0.3),
     ] {
         let map = GridMap::from_decl(&decl, &|p| std::fs::read(p)).unwrap();
-        let terrain = Terrain::new(&map, check_radius(&params, map.resolution), half + map.resolution, params.flatness);
+        let terrain = planning_terrain(&map, &params);
         let h = navigate_heuristic(&terrain, &params, &model, &options);
         let m = mission(Some(decl), START, vec![nav(GOAL, planner, deadline)]);
         let out = plan_mission_detailed(&m, &map, &params, &options);
@@ -224,7 +222,7 @@ fn heuristic_bound_holds_next_to_walls_and_sees_the_foot_width() {
     // that ignored the foot's width would go straight through.
     let decl = map_decl("slot", [3.0, 3.0], 0.01, vec![wall(1.5, 0.74, 0.2, 1.48), wall(1.5, 1.91, 0.2, 0.78)]);
     let map = GridMap::from_decl(&decl, &|p| std::fs::read(p)).unwrap();
-    let terrain = Terrain::new(&map, check_radius(&params, map.resolution), half + map.resolution, params.flatness);
+    let terrain = planning_terrain(&map, &params);
     let goal = [2.5, 1.5];
     let bound = |w: f64| {
         DistanceToGoal::new(&terrain, goal, 0.05, [goal, goal], 0.05, params.step_over_height, w).lower_bound(1.2, 1.5)
@@ -317,8 +315,7 @@ fn a_lazy_search_keeps_a_path_only_up_to_its_first_blocked_swing() {
     let model = TransitionModel::stdlib("thbip2").unwrap();
     let decl = scenario("narrow").unwrap();
     let map = GridMap::from_decl(&decl, &|p| std::fs::read(p)).unwrap();
-    let half = params.sole_inner.max(params.sole_outer);
-    let terrain = Terrain::new(&map, check_radius(&params, map.resolution), half + map.resolution, params.flatness);
+    let terrain = planning_terrain(&map, &params);
     // From beside the wall toward a point straight through it (the gap is 1 m off the line).
     let start = [
         Foothold { foot: Foot::Left, x: 2.2, y: 2.55, z: 0.0, yaw: 0.0 },
@@ -370,16 +367,12 @@ fn creeping_along_a_wall_is_stagnation() {
     let options = PlanOptions::default();
     let decl = scenario("minimum").unwrap();
     let map = GridMap::from_decl(&decl, &|p| std::fs::read(p)).unwrap();
-    let half = params.sole_inner.max(params.sole_outer);
-    let terrain = Terrain::new(&map, check_radius(&params, map.resolution), half + map.resolution, params.flatness);
+    let terrain = planning_terrain(&map, &params);
     let heuristic = navigate_heuristic(&terrain, &params, &model, &options).with_descent();
     let region = Goal { pose: GOAL, tolerance: options.goal_tolerance, yaw_tolerance: options.goal_yaw_tolerance };
     let mut graph = Graph::new(&terrain, &params, &model, &options, &heuristic, region);
     graph.guide_heading = true;
-    let start = [
-        Foothold { foot: Foot::Left, x: START.x, y: START.y + 0.05, z: 0.0, yaw: 0.0 },
-        Foothold { foot: Foot::Right, x: START.x, y: START.y - 0.05, z: 0.0, yaw: 0.0 },
-    ];
+    let start = goal_footholds(&model, START);
     let roots: Vec<u32> =
         [(start[1], start[0]), (start[0], start[1])].iter().filter_map(|(s, o)| graph.add_root(*s, *o).ok()).collect();
     let window = 3_000;

@@ -78,8 +78,7 @@ pub fn plan_mission_detailed(
             return outcome;
         }
     };
-    let radius = super::validity::check_radius(params, world.resolution);
-    let terrain = Terrain::new(world, radius, swing_radius(params, world.resolution), params.flatness);
+    let terrain = planning_terrain(world, params);
     let ctx = Ctx { terrain: &terrain, params, model: &model, options, approach: OnceCell::new() };
     // The start stance: feet side by side at the start pose, the gait's stance width apart.
     let s = mission.start;
@@ -122,6 +121,12 @@ pub fn plan_mission_detailed(
 /// Half width of the swing corridor plus a cell: the radius of the terrain's swing window.
 pub fn swing_radius(params: &FootstepParams, resolution: f64) -> f64 {
     params.sole_inner.max(params.sole_outer) + resolution
+}
+
+/// The per-map precomputation the planner works on, as `plan_mission` makes it.
+pub fn planning_terrain<'a>(map: &'a GridMap, params: &FootstepParams) -> Terrain<'a> {
+    let radius = super::validity::check_radius(params, map.resolution);
+    Terrain::new(map, radius, swing_radius(params, map.resolution), params.flatness)
 }
 
 fn zero_hold(foot: Foot) -> Foothold {
