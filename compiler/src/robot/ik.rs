@@ -19,7 +19,7 @@
 //! exceeds 1e-12, Newton iterations on the 6-D pose error with the leg Jacobian refine it.
 
 use super::JOINT_NAMES;
-use super::model::{Model, STRETCHED_KNEE_MARGIN, child_rotation, leg_joints};
+use super::model::{Model, STRETCHED_KNEE_MARGIN, child_rotation_sc, leg_joints};
 use language::ir::Foot;
 use nalgebra::{Isometry3, Matrix3, Matrix6, Rotation3, Translation3, UnitQuaternion, Vector3, Vector6};
 use std::f64::consts::PI;
@@ -63,6 +63,17 @@ fn leg_chain(
     foot: Foot,
     pelvis: &Isometry3<f64>,
     q: &[f64; 6],
+    each: impl FnMut(usize, &Vector3<f64>, &Vector3<f64>),
+) -> (Matrix3<f64>, Vector3<f64>) {
+    leg_chain_sc(model, foot, pelvis, &q.map(super::fastmath::sin_cos), each)
+}
+
+/// [`leg_chain`] from the joint angles' sines and cosines.
+fn leg_chain_sc(
+    model: &Model,
+    foot: Foot,
+    pelvis: &Isometry3<f64>,
+    sc: &[(f64, f64); 6],
     mut each: impl FnMut(usize, &Vector3<f64>, &Vector3<f64>),
 ) -> (Matrix3<f64>, Vector3<f64>) {
     let t = &model.tree;
@@ -72,7 +83,7 @@ fn leg_chain(
         let b = j + 1;
         p += r * t.origin_pos[b];
         each(k, &p, &(r * t.axis_parent[b]));
-        r = child_rotation(t, b, &r, q[k]);
+        r = child_rotation_sc(t, b, &r, sc[k].0, sc[k].1);
     }
     (r, p)
 }
@@ -97,13 +108,11 @@ fn wrap(a: f64) -> f64 {
     }
 }
 
-fn rx(a: f64) -> Matrix3<f64> {
-    let (s, c) = a.sin_cos();
+fn rx_sc(s: f64, c: f64) -> Matrix3<f64> {
     Matrix3::new(1.0, 0.0, 0.0, 0.0, c, -s, 0.0, s, c)
 }
 
-fn ry(a: f64) -> Matrix3<f64> {
-    let (s, c) = a.sin_cos();
+fn ry_sc(s: f64, c: f64) -> Matrix3<f64> {
     Matrix3::new(c, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c)
 }
 
@@ -128,22 +137,40 @@ pub fn leg_ik(model: &Model, foot: Foot, pelvis: &Isometry3<f64>, ankle: &Isomet
     }
     let c4 = ((d * d - a * a - b * b) / (2.0 * a * b)).clamp(-1.0, 1.0);
     let q4 = c4.acos();
+    let s4 = (1.0 - c4 * c4).max(0.0).sqrt(); // q4 ∈ [0, π]
     // Ankle roll on the branch |q6| ≤ π/2; the hip may then be "below" the ankle in the
     // pitched foot frame (w_z < 0) when knee and ankle pitch are both large.
-    let (q6, w_z) = if r.z >= 0.0 {
-        (r.y.atan2(r.z), (r.y * r.y + r.z * r.z).sqrt())
-    } else {
-        ((-r.y).atan2(-r.z), -(r.y * r.y + r.z * r.z).sqrt())
-    };
-    let (s4, c4) = q4.sin_cos();
-    let q5 = (-a * s4).atan2(a * c4 + b) - r.x.atan2(w_z);
-    let h = rp.tr_mul(&rf) * rx(q6).transpose() * ry(q4 + q5).transpose();
-    let q2 = h[(2, 1)].clamp(-1.0, 1.0).asin();
+    let w = (r.y * r.y + r.z * r.z).sqrt();
+    let (q6, w_z) = if r.z >= 0.0 { (r.y.atan2(r.z), w) } else { ((-r.y).atan2(-r.z), -w) };
+    let (s6, c6) = if w > 0.0 { (r.y / w_z, r.z / w_z) } else { (0.0, 1.0) };
+    // q5 = atan2(−A s4, A c4 + B) − atan2(r_x, w_z), as one atan2 of the difference; its sine
+    // and cosine (and those of q4 + q5) follow from the same vectors without more trigonometry.
+    let (ya, xa) = (-a * s4, a * c4 + b);
+    let (y5, x5) = (ya * w_z - xa * r.x, xa * w_z + ya * r.x);
+    let q5 = y5.atan2(x5);
+    let n5 = (y5 * y5 + x5 * x5).sqrt();
+    let (s5, c5) = if n5 > 0.0 { (y5 / n5, x5 / n5) } else { super::fastmath::sin_cos(q5) };
+    let (s45, c45) = (s4 * c5 + c4 * s5, c4 * c5 - s4 * s5);
+    let h = rp.tr_mul(&rf) * rx_sc(s6, c6).transpose() * ry_sc(s45, c45).transpose();
+    let s2 = h[(2, 1)].clamp(-1.0, 1.0);
+    let q2 = s2.asin();
     let q3 = (-h[(2, 0)]).atan2(h[(2, 2)]);
     let q1 = (-h[(0, 1)]).atan2(h[(1, 1)]);
     let mut q = [wrap(q1), wrap(q2), wrap(q3), q4, wrap(q5), wrap(q6)];
-
-    if !leg.closed_form_exact || pose_error(model, foot, pelvis, ankle, &q).norm() > 1e-12 {
+    // The residual check runs the chain on the same angles' sines and cosines.
+    let unit = |y: f64, x: f64| {
+        let n = (y * y + x * x).sqrt();
+        if n > 0.0 { (y / n, x / n) } else { (0.0, 1.0) }
+    };
+    let sc = [
+        unit(-h[(0, 1)], h[(1, 1)]),
+        (s2, (1.0 - s2 * s2).max(0.0).sqrt()),
+        unit(-h[(2, 0)], h[(2, 2)]),
+        (s4, c4),
+        (s5, c5),
+        (s6, c6),
+    ];
+    if !leg.closed_form_exact || pose_error_sc(model, foot, pelvis, ankle, &sc).norm() > 1e-12 {
         newton(model, foot, pelvis, ankle, &mut q)?;
     }
     if q[3] < STRETCHED_KNEE_MARGIN {
@@ -184,15 +211,16 @@ pub fn rotation_log(m: &Matrix3<f64>) -> Vector3<f64> {
     axis.normalize() * s.atan2(c)
 }
 
-/// 6-D error (position m; rotation vector rad, world) from the leg's ankle frame to the target.
-fn pose_error(
+/// 6-D error (position m; rotation vector rad, world) from the leg's ankle frame to the target,
+/// the joint angles given by their sines and cosines.
+fn pose_error_sc(
     model: &Model,
     foot: Foot,
     pelvis: &Isometry3<f64>,
     target: &Isometry3<f64>,
-    q: &[f64; 6],
+    sc: &[(f64, f64); 6],
 ) -> Vector6<f64> {
-    let (r, p) = leg_chain(model, foot, pelvis, q, |_, _, _| {});
+    let (r, p) = leg_chain_sc(model, foot, pelvis, sc, |_, _, _| {});
     let e_p = target.translation.vector - p;
     let e_r = rotation_log(&(target.rotation.to_rotation_matrix().matrix() * r.transpose()));
     Vector6::new(e_p.x, e_p.y, e_p.z, e_r.x, e_r.y, e_r.z)
