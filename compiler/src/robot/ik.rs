@@ -19,6 +19,7 @@
 //! exceeds 1e-12, Newton iterations on the 6-D pose error with the leg Jacobian refine it.
 
 use super::JOINT_NAMES;
+use super::fastmath::atan2;
 use super::model::{Model, STRETCHED_KNEE_MARGIN, child_rotation_sc, leg_joints};
 use language::ir::Foot;
 use nalgebra::{Isometry3, Matrix3, Matrix6, Rotation3, Translation3, UnitQuaternion, Vector3, Vector6};
@@ -141,21 +142,21 @@ pub fn leg_ik(model: &Model, foot: Foot, pelvis: &Isometry3<f64>, ankle: &Isomet
     // Ankle roll on the branch |q6| ≤ π/2; the hip may then be "below" the ankle in the
     // pitched foot frame (w_z < 0) when knee and ankle pitch are both large.
     let w = (r.y * r.y + r.z * r.z).sqrt();
-    let (q6, w_z) = if r.z >= 0.0 { (r.y.atan2(r.z), w) } else { ((-r.y).atan2(-r.z), -w) };
+    let (q6, w_z) = if r.z >= 0.0 { (atan2(r.y, r.z), w) } else { (atan2(-r.y, -r.z), -w) };
     let (s6, c6) = if w > 0.0 { (r.y / w_z, r.z / w_z) } else { (0.0, 1.0) };
     // q5 = atan2(−A s4, A c4 + B) − atan2(r_x, w_z), as one atan2 of the difference; its sine
     // and cosine (and those of q4 + q5) follow from the same vectors without more trigonometry.
     let (ya, xa) = (-a * s4, a * c4 + b);
     let (y5, x5) = (ya * w_z - xa * r.x, xa * w_z + ya * r.x);
-    let q5 = y5.atan2(x5);
+    let q5 = atan2(y5, x5);
     let n5 = (y5 * y5 + x5 * x5).sqrt();
     let (s5, c5) = if n5 > 0.0 { (y5 / n5, x5 / n5) } else { super::fastmath::sin_cos(q5) };
     let (s45, c45) = (s4 * c5 + c4 * s5, c4 * c5 - s4 * s5);
     let h = rp.tr_mul(&rf) * rx_sc(s6, c6).transpose() * ry_sc(s45, c45).transpose();
     let s2 = h[(2, 1)].clamp(-1.0, 1.0);
     let q2 = s2.asin();
-    let q3 = (-h[(2, 0)]).atan2(h[(2, 2)]);
-    let q1 = (-h[(0, 1)]).atan2(h[(1, 1)]);
+    let q3 = atan2(-h[(2, 0)], h[(2, 2)]);
+    let q1 = atan2(-h[(0, 1)], h[(1, 1)]);
     let mut q = [wrap(q1), wrap(q2), wrap(q3), q4, wrap(q5), wrap(q6)];
     // The residual check runs the chain on the same angles' sines and cosines.
     let unit = |y: f64, x: f64| {
@@ -197,7 +198,7 @@ pub fn rotation_log(m: &Matrix3<f64>) -> Vector3<f64> {
         if s < 1e-6 {
             return v * (1.0 + s * s / 6.0);
         }
-        return v * (s.atan2(c) / s);
+        return v * (atan2(s, c) / s);
     }
     // θ near π: v is tiny and inaccurate; the axis comes from the symmetric part,
     // (R + Rᵀ)/2 = c I + (1 − c) a aᵀ, its sign from v.
@@ -208,7 +209,7 @@ pub fn rotation_log(m: &Matrix3<f64>) -> Vector3<f64> {
     if axis.dot(&v) < 0.0 {
         axis = -axis;
     }
-    axis.normalize() * s.atan2(c)
+    axis.normalize() * atan2(s, c)
 }
 
 /// 6-D error (position m; rotation vector rad, world) from the leg's ankle frame to the target,
