@@ -621,9 +621,29 @@ fn foot_slot(f: Foot) -> usize {
 
 /// Ankle-frame pose of a foot state: at the ankle, yaw, then pitch (toe down positive), then roll.
 pub fn ankle_pose(f: &FootState) -> Isometry3<f64> {
-    let rot = UnitQuaternion::from_euler_angles(f.roll, f.pitch, f.yaw);
-    Isometry3::from_parts(Translation3::new(f.ankle[0], f.ankle[1], f.ankle[2]), rot)
+    ankle_frame(f).isometry()
 }
+
+/// [`ankle_pose`] as a rotation matrix `Rz(yaw) Ry(pitch) Rx(roll)` and origin.
+pub fn ankle_frame(f: &FootState) -> robot::Frame {
+    use crate::robot::fastmath::sin_cos;
+    let ((sr, cr), (sp, cp), (sy, cy)) = (sin_cos(f.roll), sin_cos(f.pitch), sin_cos(f.yaw));
+    let rot = nalgebra::Matrix3::new(
+        cy * cp,
+        cy * sp * sr - sy * cr,
+        cy * sp * cr + sy * sr,
+        sy * cp,
+        sy * sp * sr + cy * cr,
+        sy * sp * cr - cy * sr,
+        -sp,
+        cp * sr,
+        cp * cr,
+    );
+    robot::Frame { rot, pos: Vector3::new(f.ankle[0], f.ankle[1], f.ankle[2]) }
+}
+
+/// Indices of the shoulder pitch joints in [`robot::JOINT_NAMES`].
+const SHOULDERS: [usize; 2] = [12, 13];
 
 /// Joint angles for a pelvis pose and both feet; arms swing against the legs.
 pub fn whole_body_ik(
@@ -633,13 +653,14 @@ pub fn whole_body_ik(
     arm_swing: bool,
 ) -> Result<[f64; NQ], (Foot, String)> {
     let mut q = model.config.standing.q;
+    let pelvis = robot::Frame::of(base);
     for foot in [Foot::Left, Foot::Right] {
-        let target = ankle_pose(&feet[foot_slot(foot)]);
-        let leg = match robot::leg_ik(model, foot, base, &target) {
+        let target = ankle_frame(&feet[foot_slot(foot)]);
+        let leg = match robot::leg_ik_frames(model, foot, &pelvis, &target) {
             Ok(leg) => leg,
             // The robot IK's Newton stage measures rotation error through acos, which cannot go
             // below ~1e-8; refine from the closed-form-free start with a precise error instead.
-            Err(robot::IkError::NotConverged { .. }) => refine_leg(model, foot, base, &target, &q)
+            Err(robot::IkError::NotConverged { .. }) => refine_leg(model, foot, base, &target.isometry(), &q)
                 .ok_or_else(|| (foot, "leg IK did not converge".to_string()))?,
             Err(e) => return Err((foot, e.to_string())),
         };
@@ -647,14 +668,10 @@ pub fn whole_body_ik(
     }
     if arm_swing {
         // Fore-aft separation of the ankles in the pelvis frame: left foot ahead → left arm back.
-        let inv = base.inverse();
-        let l = inv * nalgebra::Point3::from(feet[0].ankle);
-        let r = inv * nalgebra::Point3::from(feet[1].ankle);
-        let d = l.x - r.x;
-        let il = model.joint_index("l_shoulder_pitch").unwrap_or(12);
-        let ir = model.joint_index("r_shoulder_pitch").unwrap_or(13);
-        q[il] += ARM_SWING_GAIN * d;
-        q[ir] -= ARM_SWING_GAIN * d;
+        let ahead = |a: [f64; 3]| pelvis.rot.column(0).dot(&(Vector3::new(a[0], a[1], a[2]) - pelvis.pos));
+        let d = ahead(feet[0].ankle) - ahead(feet[1].ankle);
+        q[SHOULDERS[0]] += ARM_SWING_GAIN * d;
+        q[SHOULDERS[1]] -= ARM_SWING_GAIN * d;
     }
     Ok(q)
 }
@@ -829,6 +846,21 @@ mod tests {
         let plan = MotionPlan { start: [foot(Foot::Left, 0.0), foot(Foot::Right, 0.0)], actions, navigation: vec![] };
         let sole = SoleGeometry { heel: 0.045, toe: 0.085, inner: 0.03, outer: 0.045, ankle_height: 0.035 };
         timeline::build(&plan, &[&gait], &sole, 0.005).expect("timeline")
+    }
+
+    #[test]
+    fn shoulders_are_the_shoulder_pitch_joints() {
+        assert_eq!(SHOULDERS.map(|j| robot::JOINT_NAMES[j]), ["l_shoulder_pitch", "r_shoulder_pitch"]);
+    }
+
+    #[test]
+    fn ankle_frame_is_the_euler_pose() {
+        let mut f = timeline_of(4).feet(1.0)[0];
+        (f.ankle, f.roll, f.pitch, f.yaw) = ([0.1, -0.2, 0.05], 0.07, -0.31, 2.2);
+        let q = UnitQuaternion::from_euler_angles(f.roll, f.pitch, f.yaw);
+        let frame = ankle_frame(&f);
+        assert!((frame.rot - q.to_rotation_matrix().matrix()).norm() < 1e-15);
+        assert_eq!(frame.pos, Vector3::new(0.1, -0.2, 0.05));
     }
 
     #[test]

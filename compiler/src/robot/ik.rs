@@ -58,6 +58,26 @@ impl std::fmt::Display for IkError {
 
 impl std::error::Error for IkError {}
 
+/// A rigid frame (world): rotation matrix and origin, as the IK's arithmetic takes it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Frame {
+    pub rot: Matrix3<f64>,
+    pub pos: Vector3<f64>,
+}
+
+impl Frame {
+    pub fn of(iso: &Isometry3<f64>) -> Frame {
+        Frame { rot: *iso.rotation.to_rotation_matrix().matrix(), pos: iso.translation.vector }
+    }
+
+    pub fn isometry(&self) -> Isometry3<f64> {
+        Isometry3::from_parts(
+            Translation3::from(self.pos),
+            UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(self.rot)),
+        )
+    }
+}
+
 /// Ankle-frame rotation and position of `foot`'s leg for joint angles `q` (hip yaw first).
 fn leg_chain(
     model: &Model,
@@ -66,20 +86,19 @@ fn leg_chain(
     q: &[f64; 6],
     each: impl FnMut(usize, &Vector3<f64>, &Vector3<f64>),
 ) -> (Matrix3<f64>, Vector3<f64>) {
-    leg_chain_sc(model, foot, pelvis, &q.map(super::fastmath::sin_cos), each)
+    leg_chain_sc(model, foot, &Frame::of(pelvis), &q.map(super::fastmath::sin_cos), each)
 }
 
 /// [`leg_chain`] from the joint angles' sines and cosines.
 fn leg_chain_sc(
     model: &Model,
     foot: Foot,
-    pelvis: &Isometry3<f64>,
+    pelvis: &Frame,
     sc: &[(f64, f64); 6],
     mut each: impl FnMut(usize, &Vector3<f64>, &Vector3<f64>),
 ) -> (Matrix3<f64>, Vector3<f64>) {
     let t = &model.tree;
-    let mut r = *pelvis.rotation.to_rotation_matrix().matrix();
-    let mut p = pelvis.translation.vector;
+    let (mut r, mut p) = (pelvis.rot, pelvis.pos);
     for (k, j) in leg_joints(foot).enumerate() {
         let b = j + 1;
         p += r * t.origin_pos[b];
@@ -92,11 +111,8 @@ fn leg_chain_sc(
 /// Forward kinematics of one leg: the ankle frame in the world for pelvis pose `pelvis` and the
 /// leg's joint angles `q` (hip yaw, hip roll, hip pitch, knee, ankle pitch, ankle roll; rad).
 pub fn leg_fk(model: &Model, foot: Foot, pelvis: &Isometry3<f64>, q: &[f64; 6]) -> Isometry3<f64> {
-    let (r, p) = leg_chain(model, foot, pelvis, q, |_, _, _| {});
-    Isometry3::from_parts(
-        Translation3::from(p),
-        UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(r)),
-    )
+    let (rot, pos) = leg_chain(model, foot, pelvis, q, |_, _, _| {});
+    Frame { rot, pos }.isometry()
 }
 
 fn wrap(a: f64) -> f64 {
@@ -122,12 +138,16 @@ fn ry_sc(s: f64, c: f64) -> Matrix3<f64> {
 /// Newton refinement if needed; the result is within the URDF limits and the knee is bent at
 /// least [`STRETCHED_KNEE_MARGIN`]. No allocation.
 pub fn leg_ik(model: &Model, foot: Foot, pelvis: &Isometry3<f64>, ankle: &Isometry3<f64>) -> Result<[f64; 6], IkError> {
+    leg_ik_frames(model, foot, &Frame::of(pelvis), &Frame::of(ankle))
+}
+
+/// [`leg_ik`] with the pelvis and ankle frames as rotation matrices (for a caller that has them,
+/// or moves the pelvis of both legs once).
+pub fn leg_ik_frames(model: &Model, foot: Foot, pelvis: &Frame, ankle: &Frame) -> Result<[f64; 6], IkError> {
     let leg = model.leg(foot);
     let (a, b) = (leg.thigh, leg.shank);
-    let rp = *pelvis.rotation.to_rotation_matrix().matrix();
-    let rf = *ankle.rotation.to_rotation_matrix().matrix();
-    let pf = ankle.translation.vector;
-    let hip = pelvis.translation.vector + rp * leg.hip;
+    let (rp, rf, pf) = (pelvis.rot, ankle.rot, ankle.pos);
+    let hip = pelvis.pos + rp * leg.hip;
     let r = rf.tr_mul(&(hip - pf));
     let d = r.norm();
     if !d.is_finite() {
@@ -172,7 +192,7 @@ pub fn leg_ik(model: &Model, foot: Foot, pelvis: &Isometry3<f64>, ankle: &Isomet
         (s6, c6),
     ];
     if !leg.closed_form_exact || pose_error_sc(model, foot, pelvis, ankle, &sc).norm() > 1e-12 {
-        newton(model, foot, pelvis, ankle, &mut q)?;
+        newton(model, foot, &pelvis.isometry(), &ankle.isometry(), &mut q)?;
     }
     if q[3] < STRETCHED_KNEE_MARGIN {
         return Err(IkError::StretchedKnee { knee: q[3] });
@@ -214,16 +234,10 @@ pub fn rotation_log(m: &Matrix3<f64>) -> Vector3<f64> {
 
 /// 6-D error (position m; rotation vector rad, world) from the leg's ankle frame to the target,
 /// the joint angles given by their sines and cosines.
-fn pose_error_sc(
-    model: &Model,
-    foot: Foot,
-    pelvis: &Isometry3<f64>,
-    target: &Isometry3<f64>,
-    sc: &[(f64, f64); 6],
-) -> Vector6<f64> {
+fn pose_error_sc(model: &Model, foot: Foot, pelvis: &Frame, target: &Frame, sc: &[(f64, f64); 6]) -> Vector6<f64> {
     let (r, p) = leg_chain_sc(model, foot, pelvis, sc, |_, _, _| {});
-    let e_p = target.translation.vector - p;
-    let e_r = rotation_log(&(target.rotation.to_rotation_matrix().matrix() * r.transpose()));
+    let e_p = target.pos - p;
+    let e_r = rotation_log(&(target.rot * r.transpose()));
     Vector6::new(e_p.x, e_p.y, e_p.z, e_r.x, e_r.y, e_r.z)
 }
 
