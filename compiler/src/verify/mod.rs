@@ -148,9 +148,8 @@ fn off_map(ground: f64) -> bool {
 
 /// Sole corners in the world (xy) and their heights.
 pub fn sole_corners(f: &FootState, foot: Foot, sole: &SoleGeometry) -> [[f64; 3]; 4] {
-    let (sy, cy) = f.yaw.sin_cos();
-    let (sp, cp) = f.pitch.sin_cos();
-    let (sr, cr) = f.roll.sin_cos();
+    use crate::robot::fastmath::sin_cos;
+    let ((sy, cy), (sp, cp), (sr, cr)) = (sin_cos(f.yaw), sin_cos(f.pitch), sin_cos(f.roll));
     let mut out = [[0.0; 3]; 4];
     for (i, c) in sole.corners(foot).iter().enumerate() {
         // Corner in the ankle frame: (cx, cy, −h); roll about x, pitch about y, then yaw about z.
