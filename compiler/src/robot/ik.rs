@@ -125,6 +125,12 @@ fn wrap(a: f64) -> f64 {
     }
 }
 
+/// `(sin, cos)` of `atan2(y, x)` without trigonometry (also at `y = x = 0`, as `atan2` takes it).
+fn unit(y: f64, x: f64) -> (f64, f64) {
+    let n = (y * y + x * x).sqrt();
+    if n > 0.0 { (y / n, x / n) } else { (y, if x.is_sign_negative() { -1.0 } else { 1.0 }) }
+}
+
 fn rx_sc(s: f64, c: f64) -> Matrix3<f64> {
     Matrix3::new(1.0, 0.0, 0.0, 0.0, c, -s, 0.0, s, c)
 }
@@ -162,35 +168,20 @@ pub fn leg_ik_frames(model: &Model, foot: Foot, pelvis: &Frame, ankle: &Frame) -
     // Ankle roll on the branch |q6| ≤ π/2; the hip may then be "below" the ankle in the
     // pitched foot frame (w_z < 0) when knee and ankle pitch are both large.
     let w = (r.y * r.y + r.z * r.z).sqrt();
-    let (q6, w_z) = if r.z >= 0.0 { (atan2(r.y, r.z), w) } else { (atan2(-r.y, -r.z), -w) };
-    let (s6, c6) = if w > 0.0 { (r.y / w_z, r.z / w_z) } else { (0.0, 1.0) };
-    // q5 = atan2(−A s4, A c4 + B) − atan2(r_x, w_z), as one atan2 of the difference; its sine
-    // and cosine (and those of q4 + q5) follow from the same vectors without more trigonometry.
+    let (y6, x6, w_z) = if r.z >= 0.0 { (r.y, r.z, w) } else { (-r.y, -r.z, -w) };
+    // q5 = atan2(−A s4, A c4 + B) − atan2(r_x, w_z), as one atan2 of the difference.
     let (ya, xa) = (-a * s4, a * c4 + b);
     let (y5, x5) = (ya * w_z - xa * r.x, xa * w_z + ya * r.x);
-    let q5 = atan2(y5, x5);
-    let n5 = (y5 * y5 + x5 * x5).sqrt();
-    let (s5, c5) = if n5 > 0.0 { (y5 / n5, x5 / n5) } else { super::fastmath::sin_cos(q5) };
+    let (s5, c5) = unit(y5, x5);
     let (s45, c45) = (s4 * c5 + c4 * s5, c4 * c5 - s4 * s5);
+    let (s6, c6) = unit(y6, x6);
     let h = rp.tr_mul(&rf) * rx_sc(s6, c6).transpose() * ry_sc(s45, c45).transpose();
     let s2 = h[(2, 1)].clamp(-1.0, 1.0);
-    let q2 = s2.asin();
-    let q3 = atan2(-h[(2, 0)], h[(2, 2)]);
-    let q1 = atan2(-h[(0, 1)], h[(1, 1)]);
+    let (y1, x1, y3, x3) = (-h[(0, 1)], h[(1, 1)], -h[(2, 0)], h[(2, 2)]);
+    let (q1, q2, q3, q5, q6) = (atan2(y1, x1), s2.asin(), atan2(y3, x3), atan2(y5, x5), atan2(y6, x6));
     let mut q = [wrap(q1), wrap(q2), wrap(q3), q4, wrap(q5), wrap(q6)];
     // The residual check runs the chain on the same angles' sines and cosines.
-    let unit = |y: f64, x: f64| {
-        let n = (y * y + x * x).sqrt();
-        if n > 0.0 { (y / n, x / n) } else { (0.0, 1.0) }
-    };
-    let sc = [
-        unit(-h[(0, 1)], h[(1, 1)]),
-        (s2, (1.0 - s2 * s2).max(0.0).sqrt()),
-        unit(-h[(2, 0)], h[(2, 2)]),
-        (s4, c4),
-        (s5, c5),
-        (s6, c6),
-    ];
+    let sc = [unit(y1, x1), (s2, (1.0 - s2 * s2).max(0.0).sqrt()), unit(y3, x3), (s4, c4), (s5, c5), (s6, c6)];
     if !leg.closed_form_exact || pose_error_sc(model, foot, pelvis, ankle, &sc).norm() > 1e-12 {
         newton(model, foot, &pelvis.isometry(), &ankle.isometry(), &mut q)?;
     }
@@ -280,4 +271,21 @@ fn newton(
         }
     }
     if residual < 1e-10 { Ok(()) } else { Err(IkError::NotConverged { residual }) }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn unit_is_the_sine_and_cosine_of_atan2() {
+        for (y, x) in
+            [(0.3, -2.0), (-1e-9, 4.0), (5.0, 0.0), (-0.7, -0.7), (0.0, 0.0), (-0.0, 0.0), (0.0, -0.0), (-0.0, -0.0)]
+        {
+            let (s, c) = super::unit(y, x);
+            let a = super::atan2(y, x);
+            assert!(
+                (s - a.sin()).abs() < 1e-15 && (c - a.cos()).abs() < 1e-15,
+                "({y}, {x}): angle {a}, got ({s}, {c})"
+            );
+        }
+    }
 }
