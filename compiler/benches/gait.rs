@@ -30,10 +30,12 @@ fn main() {
         let (_report, diags) =
             verify::verify_with_threads(&model, &fx.mission, &tl, &motion, &schedule, &|_, _| 0.0, threads);
         println!(
-            "{} samples, {} coarse + {} full-rate passes, {} diagnostics",
+            "{} samples, {} coarse + {} full-rate passes (tracking error after each, mm: {:.3?} + {:.3?}), {} diagnostics",
             motion.len(),
             motion.coarse_history.len(),
             motion.tracking_history.len(),
+            motion.coarse_history.iter().map(|e| e * 1e3).collect::<Vec<_>>(),
+            motion.tracking_history.iter().map(|e| e * 1e3).collect::<Vec<_>>(),
             diags.len()
         );
         return;

@@ -195,8 +195,8 @@ pub fn generate(model: &Model, tl: &Timeline, options: &WholeBodyOptions) -> Res
     tl.ground_height(&mut ground);
     let mut cx = AxisTrajectory::default();
     let mut cy = AxisTrajectory::default();
-    track(&gains, &rx, rx[0], &mut cx);
-    track(&gains, &ry, ry[0], &mut cy);
+    let threads = worker_threads(options.threads);
+    track_both(&gains, [&rx, &ry], [&mut cx, &mut cy], threads);
 
     let feet: Vec<[FootState; 2]> = (0..n).map(|k| tl.feet(tl.time(k))).collect();
     let mut m = Motion {
@@ -217,7 +217,6 @@ pub fn generate(model: &Model, tl: &Timeline, options: &WholeBodyOptions) -> Res
         dynamics: vec![Err(ContactError::NoVerticalLoad { fz: 0.0 }); n],
     };
     // Pelvis yaw: mean of the feet's yaws, unwrapped along the motion.
-    let threads = worker_threads(options.threads);
     // Per-sample constants hoisted out of the passes.
     let arms: Vec<bool> = (0..n).map(|k| (options.arm_swing)(k)).collect();
     // Support of each sample, as the verifier takes it (the phase at `k · dt`).
@@ -357,7 +356,7 @@ pub fn generate(model: &Model, tl: &Timeline, options: &WholeBodyOptions) -> Res
             }
             saved.0.clone_from(&corr_x);
             saved.1.clone_from(&corr_y);
-            apply_correction(&gains, dt, &mut ex, &mut ey, &mut dx, &mut dy, &mut corr_x, &mut corr_y);
+            apply_correction(&gains, threads, dt, &mut ex, &mut ey, &mut dx, &mut dy, &mut corr_x, &mut corr_y);
             // Close enough that this correction should bring it within tolerance: the full-rate
             // pass measures that instead of one more coarse pass.
             if worst <= COARSE_HANDOFF {
@@ -431,7 +430,7 @@ pub fn generate(model: &Model, tl: &Timeline, options: &WholeBodyOptions) -> Res
             Some(s) => s.clone_from(&m),
             None => snapshot = Some(m.clone()),
         }
-        apply_correction(&gains, dt, &mut ex, &mut ey, &mut dx, &mut dy, &mut corr_x, &mut corr_y);
+        apply_correction(&gains, threads, dt, &mut ex, &mut ey, &mut dx, &mut dy, &mut corr_x, &mut corr_y);
     }
     m.feet = feet;
     Ok(m)
@@ -544,6 +543,7 @@ pub fn crouch_knots(tl: &Timeline, needed: &[f64]) -> Vec<(f64, f64)> {
 #[allow(clippy::too_many_arguments)]
 fn apply_correction(
     gains: &PreviewGains,
+    threads: usize,
     dt: f64,
     ex: &mut [f64],
     ey: &mut [f64],
@@ -565,8 +565,7 @@ fn apply_correction(
     }
     // The correction starts at rest at the initial (static) error: the robot stands still at
     // t = 0, so a static offset is removed by a shift, not by a transient it cannot make.
-    track(gains, ex, ex[0], dx);
-    track(gains, ey, ey[0], dy);
+    track_both(gains, [ex, ey], [dx, dy], threads);
     // The robot stands still before t = 0 and after the end: blend the correction into its end
     // values with a C² smoothstep so the motion starts and ends exactly at rest.
     let blend = ((0.5 / dt) as usize).min(n / 2);
@@ -583,6 +582,21 @@ fn apply_correction(
         corr_x[k] += dx.pos[k];
         corr_y[k] += dy.pos[k];
     }
+}
+
+/// The preview controller on the x and y references (each starting at rest at its first value),
+/// the two axes side by side when there is a second worker thread: they are independent.
+fn track_both(gains: &PreviewGains, refs: [&[f64]; 2], out: [&mut AxisTrajectory; 2], threads: usize) {
+    let [ox, oy] = out;
+    if threads < 2 {
+        track(gains, refs[0], refs[0][0], ox);
+        track(gains, refs[1], refs[1][0], oy);
+        return;
+    }
+    std::thread::scope(|s| {
+        s.spawn(|| track(gains, refs[1], refs[1][0], oy));
+        track(gains, refs[0], refs[0][0], ox);
+    });
 }
 
 /// Configuration, velocity and acceleration of the middle of three poses `h` seconds apart, by
