@@ -19,7 +19,6 @@ use crate::world::GridMap;
 use crate::world::terrain::Terrain;
 use language::ir::{Foot, Mission, Motion, Statement};
 use language::{Diagnostic, Span};
-use std::cell::OnceCell;
 
 /// The plan and everything learnt on the way (for `plot` and reports).
 #[derive(Clone, Debug)]
@@ -78,8 +77,15 @@ pub fn plan_mission_detailed(
             return outcome;
         }
     };
-    let terrain = planning_terrain(world, params);
-    let ctx = Ctx { terrain: &terrain, params, model: &model, options, approach: OnceCell::new() };
+    // The approach table depends on the model and the options only: a mission that navigates
+    // builds it beside the terrain's precomputation instead of at its first `navigate`.
+    let navigates = mission.statements.iter().any(|st| matches!(st.motion, Motion::Navigate { .. }));
+    let (terrain, approach) = std::thread::scope(|s| {
+        let table = navigates.then(|| s.spawn(|| ApproachTable::for_options(&model, options)));
+        let terrain = planning_terrain(world, params);
+        (terrain, table.map(|t| t.join().expect("the approach table does not panic")))
+    });
+    let ctx = Ctx { terrain: &terrain, params, model: &model, options, approach };
     // The start stance: feet side by side at the start pose, the gait's stance width apart.
     let s = mission.start;
     let width = if mission.gait.step_width > 0.0 { mission.gait.step_width } else { params.stance_width };
@@ -145,14 +151,9 @@ struct Ctx<'a> {
     params: &'a FootstepParams,
     model: &'a TransitionModel,
     options: &'a PlanOptions,
-    /// Built at the first `navigate` (it depends only on the model and the options).
-    approach: OnceCell<ApproachTable>,
-}
-
-impl Ctx<'_> {
-    fn approach(&self) -> &ApproachTable {
-        self.approach.get_or_init(|| ApproachTable::for_options(self.model, self.options))
-    }
+    /// Built with the terrain when the mission navigates (it depends only on the model and the
+    /// options).
+    approach: Option<ApproachTable>,
 }
 
 fn idx(foot: Foot) -> usize {
@@ -274,7 +275,7 @@ impl Lowering<'_> {
                     self.ctx.terrain,
                     self.ctx.params,
                     self.ctx.model,
-                    Some(self.ctx.approach()),
+                    self.ctx.approach.as_ref(),
                     self.ctx.options,
                     *self.stance,
                     *goal,
