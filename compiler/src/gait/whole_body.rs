@@ -115,6 +115,21 @@ pub fn worker_threads(requested: usize) -> usize {
     if requested > 0 { requested } else { std::thread::available_parallelism().map_or(1, |p| p.get().min(2)) }
 }
 
+/// `(0..n).map(f).collect()`, the second half on a second thread when there is one.
+fn par_collect<T: Send>(n: usize, threads: usize, f: &(dyn Fn(usize) -> T + Sync)) -> Vec<T> {
+    if threads < 2 || n < 2 {
+        return (0..n).map(f).collect();
+    }
+    let mid = n / 2;
+    std::thread::scope(|s| {
+        let back = s.spawn(|| (mid..n).map(f).collect::<Vec<T>>());
+        let mut out: Vec<T> = Vec::with_capacity(n);
+        out.extend((0..mid).map(f));
+        out.extend(back.join().expect("sampling does not panic"));
+        out
+    })
+}
+
 /// Fills `out[k] = f(k, data)` for every sample (see [`par_each`]).
 fn par_fill<T: Send, E: Send>(
     model: &Model,
@@ -198,7 +213,7 @@ pub fn generate(model: &Model, tl: &Timeline, options: &WholeBodyOptions) -> Res
     let threads = worker_threads(options.threads);
     track_both(&gains, [&rx, &ry], [&mut cx, &mut cy], threads);
 
-    let feet: Vec<[FootState; 2]> = (0..n).map(|k| tl.feet(tl.time(k))).collect();
+    let feet: Vec<[FootState; 2]> = par_collect(n, threads, &|k| tl.feet(tl.time(k)));
     let mut m = Motion {
         dt,
         base: vec![Isometry3::identity(); n],
@@ -216,11 +231,11 @@ pub fn generate(model: &Model, tl: &Timeline, options: &WholeBodyOptions) -> Res
         coarse_history: Vec::new(),
         dynamics: vec![Err(ContactError::NoVerticalLoad { fz: 0.0 }); n],
     };
-    // Pelvis yaw: mean of the feet's yaws, unwrapped along the motion.
     // Per-sample constants hoisted out of the passes.
     let arms: Vec<bool> = (0..n).map(|k| (options.arm_swing)(k)).collect();
     // Support of each sample, as the verifier takes it (the phase at `k · dt`).
     let supports: Vec<crate::bundle::Support> = (0..n).map(|k| tl.phases[tl.phase_at(k as f64 * dt)].support).collect();
+    // Pelvis yaw: mean of the feet's yaws, unwrapped along the motion.
     let mut yaw = Vec::with_capacity(n);
     let mut prev = 0.0;
     for (k, f) in feet.iter().enumerate() {
