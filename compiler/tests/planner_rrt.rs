@@ -6,13 +6,12 @@ mod common;
 
 use compiler::footstep::heuristic::DistanceToGoal;
 use compiler::footstep::lower::planning_terrain;
-use compiler::footstep::navigate::goal_footholds;
+use compiler::footstep::navigate::{goal_footholds, goal_heuristic};
 use compiler::footstep::scenarios::*;
 use compiler::footstep::validity::swing_clearance_swept;
 use compiler::footstep::*;
 use compiler::plan::{Action, Foothold};
 use compiler::world::GridMap;
-use compiler::world::terrain::Terrain;
 use language::ir::{Feature, FeatureKind, Foot, MapDecl, PlannerChoice};
 
 fn wall(cx: f64, cy: f64, sx: f64, sy: f64) -> Feature {
@@ -157,27 +156,6 @@ fn remaining(start: [Foothold; 2], steps: &[Foothold]) -> Vec<([Foothold; 2], [f
     out
 }
 
-/// The heuristic a navigate from `START` to `GOAL` plans with.
-fn navigate_heuristic(
-    terrain: &Terrain,
-    params: &FootstepParams,
-    model: &TransitionModel,
-    options: &PlanOptions,
-) -> DistanceToGoal {
-    let gf = goal_footholds(model, GOAL);
-    let foot_radius =
-        options.goal_tolerance + model.nominal_width / 2.0 * options.goal_yaw_tolerance + 1.5 * model.position;
-    DistanceToGoal::new(
-        terrain,
-        [GOAL.x, GOAL.y],
-        model.nominal_width / 2.0 + model.position + options.goal_tolerance,
-        [[gf[0].x, gf[0].y], [gf[1].x, gf[1].y]],
-        foot_radius,
-        params.step_over_height,
-        params.sole_inner.max(params.sole_outer),
-    )
-}
-
 #[test]
 fn heuristic_bound_holds_next_to_walls_and_sees_the_foot_width() {
     let params = FootstepParams::default();
@@ -191,7 +169,7 @@ fn heuristic_bound_holds_next_to_walls_and_sees_the_foot_width() {
     ] {
         let map = GridMap::from_decl(&decl, &|p| std::fs::read(p)).unwrap();
         let terrain = planning_terrain(&map, &params);
-        let h = navigate_heuristic(&terrain, &params, &model, &options);
+        let h = goal_heuristic(&terrain, &params, &model, &options, GOAL);
         let m = mission(Some(decl), START, vec![nav(GOAL, planner, deadline)]);
         let out = plan_mission_detailed(&m, &map, &params, &options);
         assert!(out.diagnostics.is_empty(), "{name}: {:?}", out.diagnostics);
@@ -368,7 +346,7 @@ fn creeping_along_a_wall_is_stagnation() {
     let decl = scenario("minimum").unwrap();
     let map = GridMap::from_decl(&decl, &|p| std::fs::read(p)).unwrap();
     let terrain = planning_terrain(&map, &params);
-    let heuristic = navigate_heuristic(&terrain, &params, &model, &options).with_descent();
+    let heuristic = goal_heuristic(&terrain, &params, &model, &options, GOAL).with_descent();
     let region = Goal { pose: GOAL, tolerance: options.goal_tolerance, yaw_tolerance: options.goal_yaw_tolerance };
     let mut graph = Graph::new(&terrain, &params, &model, &options, &heuristic, region);
     graph.guide_heading = true;

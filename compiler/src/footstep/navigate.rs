@@ -41,6 +41,32 @@ pub struct NavOutcome {
     pub memory_bytes: usize,
 }
 
+/// The heuristic a navigate to `goal` plans with: the goal disk holds every goal stance
+/// midpoint's feet (half the stance width, lattice rounding, the tolerance); a goal foothold lies
+/// within the tolerance, plus what the yaw tolerance swings the ankle by (half the width times
+/// the angle), plus lattice rounding, of its nominal place.
+pub fn goal_heuristic(
+    terrain: &Terrain,
+    params: &FootstepParams,
+    model: &TransitionModel,
+    options: &PlanOptions,
+    goal: Pose2,
+) -> DistanceToGoal {
+    let goal_radius = model.nominal_width / 2.0 + model.position + options.goal_tolerance;
+    let gf = goal_footholds(model, goal);
+    let foot_radius =
+        options.goal_tolerance + model.nominal_width / 2.0 * options.goal_yaw_tolerance + 1.5 * model.position;
+    DistanceToGoal::new(
+        terrain,
+        [goal.x, goal.y],
+        goal_radius,
+        [[gf[0].x, gf[0].y], [gf[1].x, gf[1].y]],
+        foot_radius,
+        params.step_over_height,
+        params.sole_inner.max(params.sole_outer),
+    )
+}
+
 /// The two goal footholds: the feet side by side (model's nominal width) at `goal`.
 pub fn goal_footholds(model: &TransitionModel, goal: Pose2) -> [Foothold; 2] {
     let (s, c) = goal.yaw.sin_cos();
@@ -115,21 +141,7 @@ pub fn navigate(
         out.report.seconds = t0.elapsed().as_secs_f64();
         return out;
     }
-    let goal_radius = model.nominal_width / 2.0 + model.position + options.goal_tolerance;
-    // A goal foothold: midpoint within the tolerance, heading within the yaw tolerance (which
-    // swings the ankle by at most half the width times the angle), lattice rounding.
-    let gf = goal_footholds(model, goal);
-    let foot_radius =
-        options.goal_tolerance + model.nominal_width / 2.0 * options.goal_yaw_tolerance + 1.5 * model.position;
-    let heuristic = DistanceToGoal::new(
-        terrain,
-        [goal.x, goal.y],
-        goal_radius,
-        [[gf[0].x, gf[0].y], [gf[1].x, gf[1].y]],
-        foot_radius,
-        params.step_over_height,
-        params.sole_inner.max(params.sole_outer),
-    );
+    let heuristic = goal_heuristic(terrain, params, model, options, goal);
     // A*'s weighted first round is ordered by the heading guide too (see `Graph::guide_heading`).
     let guide = options.heading_guide && options.initial_epsilon > 1.0 && planner != PlannerChoice::Rrt;
     let heuristic = if guide { heuristic.with_descent() } else { heuristic };

@@ -648,12 +648,8 @@ fn foot_slot(f: Foot) -> usize {
     }
 }
 
-/// Ankle-frame pose of a foot state: at the ankle, yaw, then pitch (toe down positive), then roll.
-pub fn ankle_pose(f: &FootState) -> Isometry3<f64> {
-    ankle_frame(f).isometry()
-}
-
-/// [`ankle_pose`] as a rotation matrix `Rz(yaw) Ry(pitch) Rx(roll)` and origin.
+/// Ankle frame of a foot state: at the ankle, yaw, then pitch (toe down positive), then roll:
+/// the rotation `Rz(yaw) Ry(pitch) Rx(roll)`.
 pub fn ankle_frame(f: &FootState) -> robot::Frame {
     use crate::robot::fastmath::sin_cos;
     let ((sr, cr), (sp, cp), (sy, cy)) = (sin_cos(f.roll), sin_cos(f.pitch), sin_cos(f.yaw));
