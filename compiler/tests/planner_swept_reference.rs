@@ -9,7 +9,7 @@ use common::Posts;
 use compiler::footstep::FootstepParams;
 use compiler::footstep::lower::swing_radius;
 use compiler::footstep::validity::{
-    Reject, SoleRect, check_radius, foothold_height_exact, swing_clearance, swing_clearance_swept,
+    Reject, SoleRect, check_radius, foothold_height_exact, surely_on_obstacle, swing_clearance, swing_clearance_swept,
 };
 use compiler::robot::Model;
 use compiler::world::terrain::Terrain;
@@ -160,6 +160,43 @@ fn the_foothold_check_gives_the_reference_results_to_the_bit() {
     // uneven, too close to something higher).
     assert!(held > 5000 && refused.iter().all(|&n| n > 500), "{held} footholds held, refused {refused:?}");
     eprintln!("{held} footholds held, refused {refused:?}");
+}
+
+/// The search's shortcut for footholds on an obstacle: where it answers, the exact check refuses
+/// the sole as on an obstacle too; on maps with unknown cells (which the exact check could meet
+/// first) it never answers.
+#[test]
+fn the_obstacle_shortcut_agrees_with_the_exact_check() {
+    let params = FootstepParams::default();
+    let mut rng = Rng(0x6f62_7374);
+    let (mut answered, mut on_obstacle) = (0, 0);
+    for case in 0..12 {
+        let resolution = [0.005, 0.01, 0.02][case % 3];
+        let mut map = random_map(&mut rng, resolution);
+        let with_unknown = case % 4 == 3;
+        if !with_unknown {
+            map.kind.iter_mut().filter(|k| **k == CellKind::Unknown).for_each(|k| *k = CellKind::Obstacle);
+        }
+        let terrain =
+            Terrain::new(&map, check_radius(&params, resolution), swing_radius(&params, resolution), params.flatness);
+        assert_eq!(terrain.has_unknown, with_unknown && map.kind.contains(&CellKind::Unknown));
+        for _ in 0..10_000 {
+            let foot = if rng.next() < 0.5 { Foot::Left } else { Foot::Right };
+            let (x, y) = (rng.range(-0.05, 2.05), rng.range(-0.05, 2.05));
+            let sole = SoleRect::new(&params, foot, x, y, heading(&mut rng));
+            let exact = foothold_height_exact(&terrain, &params, &sole);
+            on_obstacle += matches!(exact, Err(Reject::OnObstacle { .. })) as usize;
+            if surely_on_obstacle(&terrain, &params, &sole) {
+                assert!(!terrain.has_unknown, "case {case}: answered on a map with unknown cells");
+                assert!(matches!(exact, Err(Reject::OnObstacle { .. })), "case {case}: {sole:?} gave {exact:?}");
+                answered += 1;
+            }
+        }
+    }
+    // It answers for a good part of the soles on an obstacle (the rest touch one, mostly this
+    // map's small patches, with an edge only).
+    assert!(answered > 500 && answered * 4 > on_obstacle, "answered {answered} of {on_obstacle} on an obstacle");
+    eprintln!("answered {answered} of {on_obstacle} soles on an obstacle");
 }
 
 /// The swing and foothold checks as they were, for comparison.

@@ -30,7 +30,8 @@ use super::heuristic::DistanceToGoal;
 use super::model::{TransitionModel, escalate};
 use super::params::{FootstepParams, PlanOptions};
 use super::validity::{
-    Reject, SoleRect, foothold_height, foothold_height_exact, soles_too_close, swing_clearance_swept,
+    Reject, SoleRect, foothold_height, foothold_height_exact, soles_too_close, surely_on_obstacle,
+    swing_clearance_swept,
 };
 use crate::plan::Foothold;
 use crate::world::terrain::Terrain;
@@ -736,7 +737,14 @@ impl<'a> Graph<'a> {
             return if r >> 16 == 0 { Ok(r as u16 as i16) } else { Err((r >> 16) as usize - 1) };
         }
         let foot = if key.left() { Foot::Left } else { Foot::Right };
-        let r = foothold_height_exact(self.terrain, self.params, &SoleRect::new(self.params, foot, x, y, yaw));
+        let sole = SoleRect::new(self.params, foot, x, y, yaw);
+        // Once an obstacle rejection is on record only the kind of the next ones counts.
+        let on_obstacle = reject_kind(&Reject::OnObstacle { x, y });
+        if self.rejects.first[on_obstacle].is_some() && surely_on_obstacle(self.terrain, self.params, &sole) {
+            self.feet.insert(key.0, (on_obstacle as u32 + 1) << 16);
+            return Err(on_obstacle);
+        }
+        let r = foothold_height_exact(self.terrain, self.params, &sole);
         self.feet.insert(key.0, pack_foothold(&r));
         match r {
             Ok(z) => Ok(z),

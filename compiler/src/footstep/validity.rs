@@ -137,14 +137,16 @@ pub fn for_rows_in_polygon(
         y0 = y0.min(p[1]);
         y1 = y1.max(p[1]);
     }
-    let row = |y: f64| (y - map.origin[1]) / res - 0.5;
+    // Multiplied by, not divided: a division per row end would bound the scan's speed.
+    let per_cell = 1.0 / res;
+    let row = |y: f64| (y - map.origin[1]) * per_cell - 0.5;
     let iy0 = ceil_index(row(y0));
     let Some(iy1) = floor_index(row(y1), map.ny.saturating_sub(1)) else { return };
     let edges = Edges::new(poly);
     for iy in iy0..=iy1 {
         let cy = map.origin[1] + (iy as i64 as f64 + 0.5) * res;
         let Some((xa, xb)) = edges.span(cy) else { continue };
-        let col = |x: f64| (x - map.origin[0]) / res - 0.5;
+        let col = |x: f64| (x - map.origin[0]) * per_cell - 0.5;
         let ix0 = ceil_index(col(xa));
         let Some(ix1) = floor_index(col(xb), map.nx.saturating_sub(1)) else { continue };
         if ix0 <= ix1 && !f(iy, ix0, ix1) {
@@ -197,7 +199,10 @@ pub fn foothold_height(
     foothold_height_exact(terrain, params, &SoleRect::new(params, foot, x, y, yaw))
 }
 
-/// The cell-by-cell check behind [`foothold_height`].
+/// The cell-by-cell check behind [`foothold_height`]. Row by row, the cells under the grown
+/// sole and those of its clearance margin are two x-intervals of the row (the rectangles are
+/// convex), taken a run of equal cells at a time ([`Terrain::run`]): the same cells, in the same
+/// order, as one cell at a time, so the same first obstacle and the same highest margin cell.
 pub fn foothold_height_exact(terrain: &Terrain, params: &FootstepParams, sole: &SoleRect) -> Result<i16, Reject> {
     let map = terrain.map;
     let tol = terrain.tol_mm as i32;
@@ -208,10 +213,11 @@ pub fn foothold_height_exact(terrain: &Terrain, params: &FootstepParams, sole: &
     let r = sole.rect;
     let m = params.clearance;
     let (mut lo, mut hi) = (i32::MAX, i32::MIN);
-    let mut ring: Option<(i32, f64, f64)> = None;
+    let mut ring: Option<(i32, usize)> = None;
     // Cells whose centres lie in the grown outer rectangle, visited row by row over its span.
-    let outer = SoleRect { rect: [r[0] - m - grow, r[1] + m + grow, r[2] - m - grow, r[3] + m + grow], ..*sole };
-    let corners = outer.corners();
+    let outer = [r[0] - m - grow, r[1] + m + grow, r[2] - m - grow, r[3] + m + grow];
+    let under = [r[0] - grow, r[1] + grow, r[2] - grow, r[3] + grow];
+    let corners = SoleRect { rect: outer, ..*sole }.corners();
     let (mut x0, mut y0, mut x1, mut y1) = (f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY);
     for p in corners {
         x0 = x0.min(p[0]);
@@ -225,49 +231,54 @@ pub fn foothold_height_exact(terrain: &Terrain, params: &FootstepParams, sole: &
     }
     let iy0 = ((y0 - map.origin[1]) / res).floor().max(0.0) as usize;
     let iy1 = (((y1 - map.origin[1]) / res).floor() as usize).min(map.ny - 1);
-    let edges = Edges::new(&corners);
-    let (in_x, in_y) = (r[0] - grow, r[3] + grow);
-    let (in_x0, in_y0) = (r[1] + grow, r[2] - grow);
-    let (out_x0, out_x1, out_y0, out_y1) = (r[0] - m - grow, r[1] + m + grow, r[2] - m - grow, r[3] + m + grow);
+    let rows = RectRows::new(s, c);
+    // Column of a cell centre at `u` from the ankle along the row.
+    let per_cell = 1.0 / res;
+    let col = |u: f64| (sole.x + u - map.origin[0]) * per_cell - 0.5;
+    let columns = |rect: &[f64; 4], v: f64| {
+        let (u0, u1) = rows.span(rect, v)?;
+        let a = ceil_index(col(u0));
+        floor_index(col(u1), map.nx - 1).filter(|&b| a <= b).map(|b| (a, b))
+    };
+    // The margin's cells `a..b` (cell indices): the highest, the first of them on a tie.
+    let mut margin = |a: usize, b: usize| {
+        let mut i = a;
+        while i < b {
+            let h = if map.kind[i] == CellKind::Unknown { WALL_MM as i32 } else { map.height_mm[i] as i32 };
+            if ring.is_none_or(|(best, _)| h > best) {
+                ring = Some((h, i));
+            }
+            i += terrain.run(i);
+        }
+    };
     for iy in iy0..=iy1 {
-        let cy = map.origin[1] + (iy as i64 as f64 + 0.5) * res;
-        // The outer rectangle's x-interval on this row of cell centres: only those cells.
-        let Some((xa, xb)) = edges.span(cy) else { continue };
-        let ix0 = ceil_index((xa - map.origin[0]) / res - 0.5);
-        let Some(ix1) = floor_index((xb - map.origin[0]) / res - 0.5, map.nx - 1) else { continue };
+        let v = map.origin[1] + (iy as i64 as f64 + 0.5) * res - sole.y;
+        let Some((ix0, ix1)) = columns(&outer, v) else { continue };
         let row = iy * map.nx;
-        // Foot-frame coordinates of the first cell centre, then stepped along the row.
-        let (dx, dy) = (map.origin[0] + (ix0 as i64 as f64 + 0.5) * res - sole.x, cy - sole.y);
-        let (mut lx, mut ly) = (c * dx + s * dy, -s * dx + c * dy);
-        let (step_x, step_y) = (c * res, -s * res);
-        for ix in ix0..=ix1 {
-            let i = row + ix;
-            let (h, kind) = (map.height_mm[i] as i32, map.kind[i]);
-            let under = lx >= in_x && lx <= in_x0 && ly >= in_y0 && ly <= in_y;
-            if under {
-                match kind {
-                    CellKind::Standable => {}
-                    CellKind::Obstacle => {
-                        let (cx, cy) = map.cell_center(ix, iy);
-                        return Err(Reject::OnObstacle { x: cx, y: cy });
-                    }
-                    CellKind::Unknown => {
-                        let (cx, cy) = map.cell_center(ix, iy);
-                        return Err(Reject::OffMap { x: cx, y: cy });
-                    }
+        let Some((u0, u1)) = columns(&under, v).map(|(a, b)| (a.max(ix0), b.min(ix1))).filter(|(a, b)| a <= b) else {
+            margin(row + ix0, row + ix1 + 1);
+            continue;
+        };
+        margin(row + ix0, row + u0);
+        let mut i = row + u0;
+        while i < row + u1 + 1 {
+            match map.kind[i] {
+                CellKind::Standable => {}
+                CellKind::Obstacle => {
+                    let (cx, cy) = map.cell_center(i - row, iy);
+                    return Err(Reject::OnObstacle { x: cx, y: cy });
                 }
-                lo = lo.min(h);
-                hi = hi.max(h);
-            } else if lx >= out_x0 && lx <= out_x1 && ly >= out_y0 && ly <= out_y1 {
-                let h = if kind == CellKind::Unknown { WALL_MM as i32 } else { h };
-                if ring.is_none_or(|(best, _, _)| h > best) {
-                    let (cx, cy) = map.cell_center(ix, iy);
-                    ring = Some((h, cx, cy));
+                CellKind::Unknown => {
+                    let (cx, cy) = map.cell_center(i - row, iy);
+                    return Err(Reject::OffMap { x: cx, y: cy });
                 }
             }
-            lx += step_x;
-            ly += step_y;
+            let h = map.height_mm[i] as i32;
+            lo = lo.min(h);
+            hi = hi.max(h);
+            i += terrain.run(i);
         }
+        margin(row + u1 + 1, row + ix1 + 1);
     }
     if hi == i32::MIN {
         return Err(Reject::OffMap { x: sole.x, y: sole.y });
@@ -275,12 +286,105 @@ pub fn foothold_height_exact(terrain: &Terrain, params: &FootstepParams, sole: &
     if hi - lo > tol {
         return Err(Reject::Uneven { spread: (hi - lo) as f64 / 1000.0 });
     }
-    if let Some((h, x, y)) = ring
+    if let Some((h, i)) = ring
         && h > hi + tol
     {
+        let (x, y) = map.cell_center(i % map.nx, i / map.nx);
         return Err(Reject::TooClose { x, y, above: (h - hi) as f64 / 1000.0 });
     }
     Ok(hi as i16)
+}
+
+/// Where rows of points cross a rectangle of the foot frame (`[x_min, x_max, y_min, y_max]`,
+/// the sole's ankle and heading): a point `(u, v)` from the ankle is in it when
+/// `lx = c·u + s·v` and `ly = −s·u + c·v` are within the rectangle's bounds, so on a row (`v`
+/// fixed) `u` lies in the intersection of two intervals.
+struct RectRows {
+    s: f64,
+    c: f64,
+    inv_s: f64,
+    inv_c: f64,
+}
+
+impl RectRows {
+    fn new(s: f64, c: f64) -> RectRows {
+        RectRows { s, c, inv_s: 1.0 / s, inv_c: 1.0 / c }
+    }
+
+    /// The interval of `u` on the row `v` inside `rect`, if any.
+    #[inline(always)]
+    fn span(&self, rect: &[f64; 4], v: f64) -> Option<(f64, f64)> {
+        let (sv, cv) = (self.s * v, self.c * v);
+        let (mut u0, mut u1) = (f64::NEG_INFINITY, f64::INFINITY);
+        // c·u ∈ [x_min − s·v, x_max − s·v].
+        if self.c != 0.0 {
+            let (a, b) = ((rect[0] - sv) * self.inv_c, (rect[1] - sv) * self.inv_c);
+            (u0, u1) = if self.c > 0.0 { (a, b) } else { (b, a) };
+        } else if !(rect[0] <= sv && sv <= rect[1]) {
+            return None;
+        }
+        // −s·u ∈ [y_min − c·v, y_max − c·v].
+        if self.s != 0.0 {
+            let (a, b) = ((cv - rect[3]) * self.inv_s, (cv - rect[2]) * self.inv_s);
+            let (a, b) = if self.s > 0.0 { (a, b) } else { (b, a) };
+            u0 = u0.max(a);
+            u1 = u1.min(b);
+        } else if !(rect[2] <= cv && cv <= rect[3]) {
+            return None;
+        }
+        (u0 <= u1).then_some((u0, u1))
+    }
+}
+
+/// Whether [`foothold_height_exact`] refuses `sole` as [`Reject::OnObstacle`], found from a few
+/// cells instead of all: the outer rectangle lies on the map, the map has no unknown cells
+/// (which could come first), and one of nine cells whose centres lie in the sole itself (so
+/// surely under it, rounding aside) is an obstacle. `false` says nothing; the obstacle cell
+/// the exact check names may be another one.
+pub fn surely_on_obstacle(terrain: &Terrain, params: &FootstepParams, sole: &SoleRect) -> bool {
+    let map = terrain.map;
+    if !map.bounded || terrain.has_unknown {
+        return false;
+    }
+    let (s, c) = sole.yaw.sin_cos();
+    let r = sole.rect;
+    // The outer rectangle's extent on the map (else the exact check says OffMap first).
+    let (ax, ay) = (r[0].abs().max(r[1].abs()), r[2].abs().max(r[3].abs()));
+    let reach = (c.abs() * ax + s.abs() * ay, s.abs() * ax + c.abs() * ay);
+    let m = params.clearance + map.resolution;
+    let ext = map.extent().unwrap_or([0.0; 4]);
+    if sole.x - reach.0 - m < ext[0]
+        || sole.y - reach.1 - m < ext[1]
+        || sole.x + reach.0 + m > ext[2]
+        || sole.y + reach.1 + m > ext[3]
+    {
+        return false;
+    }
+    let (mx, my) = ((r[0] + r[1]) / 2.0, (r[2] + r[3]) / 2.0);
+    let (hx, hy) = ((r[1] - r[0]) / 2.0, (r[3] - r[2]) / 2.0);
+    [
+        (0.0, 0.0),
+        (-0.6, 0.0),
+        (0.6, 0.0),
+        (0.0, -0.55),
+        (0.0, 0.55),
+        (-0.6, -0.55),
+        (0.6, -0.55),
+        (-0.6, 0.55),
+        (0.6, 0.55),
+    ]
+    .iter()
+    .any(|&(fx, fy)| {
+        let (lx, ly) = (mx + fx * hx, my + fy * hy);
+        let Some((ix, iy)) = map.cell_of(sole.x + c * lx - s * ly, sole.y + s * lx + c * ly) else { return false };
+        if map.kind[iy * map.nx + ix] != CellKind::Obstacle {
+            return false;
+        }
+        let (px, py) = map.cell_center(ix, iy);
+        let (dx, dy) = (px - sole.x, py - sole.y);
+        let (lx, ly) = (c * dx + s * dy, -s * dx + c * dy);
+        lx > r[0] && lx < r[1] && ly > r[2] && ly < r[3]
+    })
 }
 
 /// The highest surface (mm) in the swing corridor from `(gx, gy)` to `(nx, ny)`, if the swing
@@ -679,8 +783,9 @@ fn corridor_clearance(
 /// A convex polygon's edges (at most six), for the x-intervals where rows of cell centres cross
 /// it: per edge its y-range and what the crossing needs, worked out once for all rows.
 struct Edges {
-    /// `(y_lo, y_hi, p_x, p_y, q_x − p_x, q_y − p_y)`, or for a level edge `(y_lo, y_hi, x_lo, x_hi, ..)`.
-    e: [[f64; 6]; 6],
+    /// `(y_lo, y_hi, p_x, p_y, (q_x − p_x) / (q_y − p_y))`, or for a level edge
+    /// `(y_lo, y_hi, x_lo, x_hi, 0)`: the slope once, so a row costs no division.
+    e: [[f64; 5]; 6],
     level: [bool; 6],
     m: usize,
 }
@@ -688,7 +793,7 @@ struct Edges {
 impl Edges {
     fn new(poly: &[[f64; 2]]) -> Edges {
         debug_assert!(poly.len() <= 6);
-        let (mut e, mut level) = ([[0.0; 6]; 6], [false; 6]);
+        let (mut e, mut level) = ([[0.0; 5]; 6], [false; 6]);
         let m = poly.len().min(6);
         for k in 0..m {
             let (p, q) = (poly[k], poly[(k + 1) % poly.len()]);
@@ -696,9 +801,9 @@ impl Edges {
             let (lo, hi) = if p[1] <= q[1] { (p[1], q[1]) } else { (q[1], p[1]) };
             level[k] = (q[1] - p[1]).abs() < 1e-15;
             e[k] = if level[k] {
-                [lo, hi, p[0].min(q[0]), p[0].max(q[0]), 0.0, 0.0]
+                [lo, hi, p[0].min(q[0]), p[0].max(q[0]), 0.0]
             } else {
-                [lo, hi, p[0], p[1], q[0] - p[0], q[1] - p[1]]
+                [lo, hi, p[0], p[1], (q[0] - p[0]) / (q[1] - p[1])]
             };
         }
         Edges { e, level, m }
@@ -708,13 +813,13 @@ impl Edges {
     #[inline]
     fn span(&self, cy: f64) -> Option<(f64, f64)> {
         let (mut xa, mut xb) = (f64::INFINITY, f64::NEG_INFINITY);
-        for (&[lo, hi, px, py, dx, dy], &level) in self.e[..self.m].iter().zip(&self.level) {
+        for (&[lo, hi, px, py, slope], &level) in self.e[..self.m].iter().zip(&self.level) {
             if lo <= cy && cy <= hi {
                 if level {
                     xa = xa.min(px);
                     xb = xb.max(py);
                 } else {
-                    let x = px + (cy - py) / dy * dx;
+                    let x = px + (cy - py) * slope;
                     xa = xa.min(x);
                     xb = xb.max(x);
                 }

@@ -28,6 +28,11 @@ pub struct Terrain<'m> {
     pub swing_window: usize,
     /// Distance to the nearest hazard (mm, saturating at 65 m).
     clearance_mm: Vec<u16>,
+    /// Per cell, how many cells from it rightwards along its row share its kind and height (at
+    /// least 1, at most 255): the cell-by-cell foothold check takes a row a run at a time.
+    runs: Vec<u8>,
+    /// Some cell is unknown.
+    pub has_unknown: bool,
 }
 
 const LO_BLOCKED: i16 = i16::MIN;
@@ -49,6 +54,8 @@ impl<'m> Terrain<'m> {
                 swing_hi: vec![],
                 swing_window: 0,
                 clearance_mm: vec![],
+                runs: vec![],
+                has_unknown: false,
             };
         }
         let window = (radius / map.resolution + std::f64::consts::FRAC_1_SQRT_2).ceil() as usize;
@@ -86,7 +93,15 @@ impl<'m> Terrain<'m> {
         block_border(&mut lo, nx, ny, window, LO_BLOCKED);
         block_border(&mut hi, nx, ny, window, HI_BLOCKED);
         block_border(&mut swing_hi, nx, ny, swing_window, HI_BLOCKED);
-        Terrain { map, window, tol_mm, win_lo: lo, win_hi: hi, swing_hi, swing_window, clearance_mm }
+        let runs = row_runs(map);
+        let has_unknown = map.kind.contains(&CellKind::Unknown);
+        Terrain { map, window, tol_mm, win_lo: lo, win_hi: hi, swing_hi, swing_window, clearance_mm, runs, has_unknown }
+    }
+
+    /// The run of cell `i` (see `runs`): cells `i .. i + run` have its kind and height.
+    #[inline]
+    pub fn run(&self, i: usize) -> usize {
+        self.runs[i] as usize
     }
 
     /// The surface height (mm) if everything within the window around `(x, y)` is standable and
@@ -159,7 +174,11 @@ impl<'m> Terrain<'m> {
     }
 
     pub fn memory_bytes(&self) -> usize {
-        self.win_lo.len() * 2 + self.win_hi.len() * 2 + self.swing_hi.len() * 2 + self.clearance_mm.len() * 2
+        self.win_lo.len() * 2
+            + self.win_hi.len() * 2
+            + self.swing_hi.len() * 2
+            + self.clearance_mm.len() * 2
+            + self.runs.len()
     }
 }
 
@@ -182,6 +201,21 @@ pub fn hazard_mask(map: &GridMap, tol_mm: i16) -> Vec<bool> {
         }
     }
     out
+}
+
+/// Per cell, the length of the run of cells from it rightwards along its row with its kind and
+/// height, capped at 255 (a longer run is taken in pieces).
+fn row_runs(map: &GridMap) -> Vec<u8> {
+    let mut runs = vec![1u8; map.nx * map.ny];
+    for iy in 0..map.ny {
+        let row = iy * map.nx;
+        for i in (row..row + map.nx.saturating_sub(1)).rev() {
+            if map.kind[i] == map.kind[i + 1] && map.height_mm[i] == map.height_mm[i + 1] {
+                runs[i] = runs[i + 1].saturating_add(1);
+            }
+        }
+    }
+    runs
 }
 
 /// Set the cells within `k` of the border to `blocked`.
