@@ -566,11 +566,14 @@ fn swept_ends_clearance(
         }
         return scan.result();
     }
+    let per_cell = 1.0 / res;
     for k in 0..=n {
         let u = k as i64 as f64 / n as i64 as f64;
         let (x, y, yaw) = (from.0 + u * dx, from.1 + u * dy, from.2 + u * turn);
         // A clear window around the ankle holds the whole pose: no need for its heading.
-        if reach <= window_reach && terrain.window_high(x, y) <= z_top.saturating_add(terrain.tol_mm) {
+        if reach <= window_reach
+            && terrain.highs_at(terrain.cell_by(per_cell, x, y)).0 <= z_top.saturating_add(terrain.tol_mm)
+        {
             continue;
         }
         let (s, c) = if yaw.to_bits() == from.2.to_bits() {
@@ -746,15 +749,15 @@ fn corridor_clearance(
         // swing windows too (same centres, larger), and their wider cover spares the checks
         // beyond the band's ends: the very same result, for one lookup per sample.
         let mut level = true;
+        let per_cell = 1.0 / res;
         for i in 0..=n {
             let t = i as i64 as f64 / n as i64 as f64;
-            let (x, y) = (from.0 + t * dx, from.1 + t * dy);
-            let wide = if level || !narrow { terrain.window_high(x, y) } else { i16::MAX };
+            let (wide, swing) = terrain.highs_at(terrain.cell_by(per_cell, from.0 + t * dx, from.1 + t * dy));
             if level && wide <= z_top {
                 continue;
             }
             level = false;
-            let w = if narrow { terrain.swing_high(x, y) } else { wide };
+            let w = if narrow { swing } else { wide };
             if w > z_top.saturating_add(tol) {
                 fast = false;
                 break;

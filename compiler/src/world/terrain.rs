@@ -128,6 +128,27 @@ impl<'m> Terrain<'m> {
         (lo != LO_BLOCKED && hi != HI_BLOCKED && hi - lo <= self.tol_mm).then_some(hi)
     }
 
+    /// The cell holding `(x, y)` on a bounded map, by a multiplication with `per_cell` (`1 /
+    /// resolution`) instead of [`GridMap::cell_of`]'s division: for lookups many to a check. On a
+    /// cell boundary it may pick the neighbour, which the window checks along a path tolerate
+    /// (their cover has a cell to spare).
+    #[inline]
+    pub fn cell_by(&self, per_cell: f64, x: f64, y: f64) -> Option<usize> {
+        let (fx, fy) = ((x - self.map.origin[0]) * per_cell, (y - self.map.origin[1]) * per_cell);
+        if !(fx >= 0.0 && fy >= 0.0) {
+            return None;
+        }
+        let (ix, iy) = (fx as i64 as usize, fy as i64 as usize);
+        (ix < self.map.nx && iy < self.map.ny).then_some(iy * self.map.nx + ix)
+    }
+
+    /// [`Terrain::window_high`] and [`Terrain::swing_high`] of the cell [`Terrain::cell_by`] found
+    /// (of a bounded map).
+    #[inline]
+    pub fn highs_at(&self, cell: Option<usize>) -> (i16, i16) {
+        cell.map_or((HI_BLOCKED, HI_BLOCKED), |i| (self.win_hi[i], self.swing_hi[i]))
+    }
+
     /// Highest surface (mm) in the window around `(x, y)`, +∞ (`i16::MAX`) if anything there is
     /// not standable or the point is off the map.
     #[inline]
