@@ -90,6 +90,11 @@ impl SoleRect {
     /// World corners, counter-clockwise.
     pub fn corners(&self) -> [[f64; 2]; 4] {
         let (s, c) = self.yaw.sin_cos();
+        self.corners_at(s, c)
+    }
+
+    /// [`SoleRect::corners`] with the heading's sine and cosine given.
+    fn corners_at(&self, s: f64, c: f64) -> [[f64; 2]; 4] {
         let r = self.rect;
         [[r[0], r[2]], [r[1], r[2]], [r[1], r[3]], [r[0], r[3]]]
             .map(|[lx, ly]| [self.x + c * lx - s * ly, self.y + s * lx + c * ly])
@@ -199,15 +204,16 @@ pub fn foothold_height(
     foothold_height_exact(terrain, params, &SoleRect::new(params, foot, x, y, yaw))
 }
 
-/// The cell-by-cell check behind [`foothold_height`]. Row by row, the cells under the grown
-/// sole and those of its clearance margin are two x-intervals of the row (the rectangles are
-/// convex), taken a run of equal cells at a time ([`Terrain::run`]): the same cells, in the same
-/// order, as one cell at a time, so the same first obstacle and the same highest margin cell.
+/// The exact check behind [`foothold_height`], over every cell the sole or its margin touches.
+/// Row by row, the cells under the grown sole and those of its clearance margin are x-intervals
+/// of the row (the rectangles are convex), taken a run of equal cells at a time
+/// ([`Terrain::run`]): the same cells in the same order as one at a time, so the same first
+/// obstacle and the same highest margin cell.
 pub fn foothold_height_exact(terrain: &Terrain, params: &FootstepParams, sole: &SoleRect) -> Result<i16, Reject> {
     let map = terrain.map;
     let tol = terrain.tol_mm as i32;
     let res = map.resolution;
-    let (s, c) = sole.yaw.sin_cos();
+    let (s, c) = heading_sin_cos(sole.yaw);
     // A hair more than the cell's projected half-extent, so boundary cells are never lost to rounding.
     let grow = 0.5 * res * (c.abs() + s.abs()) + 1e-9;
     let r = sole.rect;
@@ -217,7 +223,7 @@ pub fn foothold_height_exact(terrain: &Terrain, params: &FootstepParams, sole: &
     // Cells whose centres lie in the grown outer rectangle, visited row by row over its span.
     let outer = [r[0] - m - grow, r[1] + m + grow, r[2] - m - grow, r[3] + m + grow];
     let under = [r[0] - grow, r[1] + grow, r[2] - grow, r[3] + grow];
-    let corners = SoleRect { rect: outer, ..*sole }.corners();
+    let corners = SoleRect { rect: outer, ..*sole }.corners_at(s, c);
     let (mut x0, mut y0, mut x1, mut y1) = (f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY);
     for p in corners {
         x0 = x0.min(p[0]);
@@ -346,7 +352,7 @@ pub fn surely_on_obstacle(terrain: &Terrain, params: &FootstepParams, sole: &Sol
     if !map.bounded || terrain.has_unknown {
         return false;
     }
-    let (s, c) = sole.yaw.sin_cos();
+    let (s, c) = heading_sin_cos(sole.yaw);
     let r = sole.rect;
     // The outer rectangle's extent on the map (else the exact check says OffMap first).
     let (ax, ay) = (r[0].abs().max(r[1].abs()), r[2].abs().max(r[3].abs()));
