@@ -368,6 +368,7 @@ pub fn surely_on_obstacle(terrain: &Terrain, params: &FootstepParams, sole: &Sol
     }
     let (mx, my) = ((r[0] + r[1]) / 2.0, (r[2] + r[3]) / 2.0);
     let (hx, hy) = ((r[1] - r[0]) / 2.0, (r[3] - r[2]) / 2.0);
+    let per_cell = 1.0 / map.resolution;
     [
         (0.0, 0.0),
         (-0.6, 0.0),
@@ -382,11 +383,14 @@ pub fn surely_on_obstacle(terrain: &Terrain, params: &FootstepParams, sole: &Sol
     .iter()
     .any(|&(fx, fy)| {
         let (lx, ly) = (mx + fx * hx, my + fy * hy);
-        let Some((ix, iy)) = map.cell_of(sole.x + c * lx - s * ly, sole.y + s * lx + c * ly) else { return false };
-        if map.kind[iy * map.nx + ix] != CellKind::Obstacle {
+        // Any cell near the point will do: the one found is checked to lie in the sole.
+        let Some(i) = terrain.cell_by(per_cell, sole.x + c * lx - s * ly, sole.y + s * lx + c * ly) else {
+            return false;
+        };
+        if map.kind[i] != CellKind::Obstacle {
             return false;
         }
-        let (px, py) = map.cell_center(ix, iy);
+        let (px, py) = map.cell_center(i % map.nx, i / map.nx);
         let (dx, dy) = (px - sole.x, py - sole.y);
         let (lx, ly) = (c * dx + s * dy, -s * dx + c * dy);
         lx > r[0] && lx < r[1] && ly > r[2] && ly < r[3]
