@@ -571,7 +571,7 @@ fn swept_ends_clearance(
             if m < 3 || in_margins(poly) || clear_window(h, poly) {
                 continue;
             }
-            for_rows_in_polygon(map, poly, |iy, ix0, ix1| scan.visit_row(map, iy, ix0, ix1));
+            for_rows_in_polygon(map, poly, |iy, ix0, ix1| scan.visit_row(terrain, iy, ix0, ix1));
             scan.result()?;
         }
         return scan.result();
@@ -613,7 +613,7 @@ fn swept_ends_clearance(
             if m < 3 || in_margins(poly) {
                 continue;
             }
-            for_rows_in_polygon(map, poly, |iy, ix0, ix1| scan.visit_row(map, iy, ix0, ix1));
+            for_rows_in_polygon(map, poly, |iy, ix0, ix1| scan.visit_row(terrain, iy, ix0, ix1));
             scan.result()?;
         }
     }
@@ -668,16 +668,22 @@ impl Highest {
 
     /// Visit the cells `ix0..=ix1` of row `iy`: `false` if the swing cannot clear one of them.
     #[inline(always)]
-    fn visit_row(&mut self, map: &crate::world::GridMap, iy: usize, ix0: usize, ix1: usize) -> bool {
+    fn visit_row(&mut self, terrain: &Terrain, iy: usize, ix0: usize, ix1: usize) -> bool {
+        let map = terrain.map;
         let (a, b) = (iy * map.nx + ix0, iy * map.nx + ix1 + 1);
         let heights = &map.height_mm[a..b];
         let kinds = &map.kind[a..b];
         // An unknown cell is a wall, higher than any surface: the row's highest is the wall or
-        // the highest surface (one pass without an early exit, so it runs on whole vectors).
+        // the highest surface. Cells of one run are one cell; else one pass without an early
+        // exit, so it runs on whole vectors.
         let (mut top, mut unknown) = (i16::MIN, false);
-        for (&h, &k) in heights.iter().zip(kinds) {
-            top = top.max(h);
-            unknown |= k == CellKind::Unknown;
+        if terrain.run(a) >= b - a {
+            (top, unknown) = (heights[0], kinds[0] == CellKind::Unknown);
+        } else {
+            for (&h, &k) in heights.iter().zip(kinds) {
+                top = top.max(h);
+                unknown |= k == CellKind::Unknown;
+            }
         }
         let top = if unknown { WALL_MM } else { top };
         if top as i32 > self.limit {
@@ -789,7 +795,7 @@ fn corridor_clearance(
         [from.0 - ux * a - uy * w, from.1 - uy * a + ux * w],
     ];
     let mut scan = Highest::new(z_top, tol, params.step_over_height);
-    for_rows_in_polygon(map, &quad, |iy, ix0, ix1| scan.visit_row(map, iy, ix0, ix1));
+    for_rows_in_polygon(map, &quad, |iy, ix0, ix1| scan.visit_row(terrain, iy, ix0, ix1));
     Ok((scan.result()?, 0.0))
 }
 
