@@ -237,14 +237,15 @@ pub fn foothold_height_exact(terrain: &Terrain, params: &FootstepParams, sole: &
     }
     let iy0 = ((y0 - map.origin[1]) / res).floor().max(0.0) as usize;
     let iy1 = (((y1 - map.origin[1]) / res).floor() as usize).min(map.ny - 1);
-    let rows = RectRows::new(s, c);
-    // Column of a cell centre at `u` from the ankle along the row.
+    let outer = Edges::new(&corners);
+    let under = Edges::new(&SoleRect { rect: under, ..*sole }.corners_at(s, c));
+    // The columns of the cell centres in `rect` on the row of centre height `cy`.
     let per_cell = 1.0 / res;
-    let col = |u: f64| (sole.x + u - map.origin[0]) * per_cell - 0.5;
-    let columns = |rect: &[f64; 4], v: f64| {
-        let (u0, u1) = rows.span(rect, v)?;
-        let a = ceil_index(col(u0));
-        floor_index(col(u1), map.nx - 1).filter(|&b| a <= b).map(|b| (a, b))
+    let col = |x: f64| (x - map.origin[0]) * per_cell - 0.5;
+    let columns = |rect: &Edges, cy: f64| {
+        let (xa, xb) = rect.span(cy)?;
+        let a = ceil_index(col(xa));
+        floor_index(col(xb), map.nx - 1).filter(|&b| a <= b).map(|b| (a, b))
     };
     // The margin's cells `a..b` (cell indices): the highest, the first of them on a tie.
     let mut margin = |a: usize, b: usize| {
@@ -258,10 +259,10 @@ pub fn foothold_height_exact(terrain: &Terrain, params: &FootstepParams, sole: &
         }
     };
     for iy in iy0..=iy1 {
-        let v = map.origin[1] + (iy as i64 as f64 + 0.5) * res - sole.y;
-        let Some((ix0, ix1)) = columns(&outer, v) else { continue };
+        let cy = map.origin[1] + (iy as i64 as f64 + 0.5) * res;
+        let Some((ix0, ix1)) = columns(&outer, cy) else { continue };
         let row = iy * map.nx;
-        let Some((u0, u1)) = columns(&under, v).map(|(a, b)| (a.max(ix0), b.min(ix1))).filter(|(a, b)| a <= b) else {
+        let Some((u0, u1)) = columns(&under, cy).map(|(a, b)| (a.max(ix0), b.min(ix1))).filter(|(a, b)| a <= b) else {
             margin(row + ix0, row + ix1 + 1);
             continue;
         };
@@ -299,47 +300,6 @@ pub fn foothold_height_exact(terrain: &Terrain, params: &FootstepParams, sole: &
         return Err(Reject::TooClose { x, y, above: (h - hi) as f64 / 1000.0 });
     }
     Ok(hi as i16)
-}
-
-/// Where rows of points cross a rectangle of the foot frame (`[x_min, x_max, y_min, y_max]`,
-/// the sole's ankle and heading): a point `(u, v)` from the ankle is in it when
-/// `lx = c·u + s·v` and `ly = −s·u + c·v` are within the rectangle's bounds, so on a row (`v`
-/// fixed) `u` lies in the intersection of two intervals.
-struct RectRows {
-    s: f64,
-    c: f64,
-    inv_s: f64,
-    inv_c: f64,
-}
-
-impl RectRows {
-    fn new(s: f64, c: f64) -> RectRows {
-        RectRows { s, c, inv_s: 1.0 / s, inv_c: 1.0 / c }
-    }
-
-    /// The interval of `u` on the row `v` inside `rect`, if any.
-    #[inline(always)]
-    fn span(&self, rect: &[f64; 4], v: f64) -> Option<(f64, f64)> {
-        let (sv, cv) = (self.s * v, self.c * v);
-        let (mut u0, mut u1) = (f64::NEG_INFINITY, f64::INFINITY);
-        // c·u ∈ [x_min − s·v, x_max − s·v].
-        if self.c != 0.0 {
-            let (a, b) = ((rect[0] - sv) * self.inv_c, (rect[1] - sv) * self.inv_c);
-            (u0, u1) = if self.c > 0.0 { (a, b) } else { (b, a) };
-        } else if !(rect[0] <= sv && sv <= rect[1]) {
-            return None;
-        }
-        // −s·u ∈ [y_min − c·v, y_max − c·v].
-        if self.s != 0.0 {
-            let (a, b) = ((cv - rect[3]) * self.inv_s, (cv - rect[2]) * self.inv_s);
-            let (a, b) = if self.s > 0.0 { (a, b) } else { (b, a) };
-            u0 = u0.max(a);
-            u1 = u1.min(b);
-        } else if !(rect[2] <= cv && cv <= rect[3]) {
-            return None;
-        }
-        (u0 <= u1).then_some((u0, u1))
-    }
 }
 
 /// Whether [`foothold_height_exact`] refuses `sole` as [`Reject::OnObstacle`], found from a few

@@ -29,7 +29,8 @@ pub struct Terrain<'m> {
     /// Distance to the nearest hazard (mm, saturating at 65 m).
     clearance_mm: Vec<u16>,
     /// Per cell, how many cells from it rightwards along its row share its kind and height (at
-    /// least 1, at most 255): the cell-by-cell foothold check takes a row a run at a time.
+    /// least 1, at most 255): the exact foothold check and the swing scans take a row a run at a
+    /// time.
     runs: Vec<u8>,
     /// Some cell is unknown.
     pub has_unknown: bool,
