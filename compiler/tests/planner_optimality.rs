@@ -2,9 +2,9 @@
 
 use compiler::footstep::approach::ApproachTable;
 use compiler::footstep::heuristic::DistanceToGoal;
-use compiler::footstep::navigate::{goal_footholds, navigate};
+use compiler::footstep::navigate::{goal_footholds, goal_heuristic, navigate};
 use compiler::footstep::scenarios::map_decl;
-use compiler::footstep::search::{Goal, Graph};
+use compiler::footstep::search::{Edge, Goal, Graph, Limits, ara_star};
 use compiler::footstep::validity::check_radius;
 use compiler::footstep::{FootstepParams, PlanOptions, TransitionModel};
 use compiler::plan::Foothold;
@@ -13,6 +13,7 @@ use compiler::world::terrain::Terrain;
 use language::ir::{Feature, FeatureKind, Foot, PlannerChoice, Pose2};
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
+use std::time::Instant;
 
 fn stance(p: Pose2) -> [Foothold; 2] {
     let (s, c) = p.yaw.sin_cos();
@@ -62,8 +63,9 @@ fn exhaustive(
         if g.nodes[id as usize].goal() {
             return Some(d);
         }
-        g.successors(id, &mut succ);
-        for &(s, c, _) in &succ {
+        // Every edge checked, independently of the search's deferred swing checks.
+        g.all_successors(id, &mut succ);
+        for &Edge { to: s, cost: c, .. } in &succ {
             // The graph reads a state's swing foot from its parent: record the cheapest one.
             let n = &mut g.nodes[s as usize];
             let nd = d + c as u64;
@@ -167,4 +169,56 @@ fn astar_at_epsilon_one_matches_exhaustive_search() {
         let lower = cut.report.cost / cut.report.epsilon;
         assert!(lower <= want as f64 + 1e-6, "case {i}: bound {lower} above the optimum {want}");
     }
+}
+
+/// Leaving a swing unchecked until its state comes up for expansion (and falling back on the
+/// state's other edges when it is blocked) changes what the search checks, not what it finds:
+/// ARA* from ε = 3 gives the same first plan, rounds, final plan, ε and expansions as checking
+/// every swing when its edge is generated, on scenario maps whose strips, boxes and walls block
+/// many swings between valid footholds.
+#[test]
+fn deferred_swing_checks_plan_as_checking_every_edge_at_once() {
+    let params = FootstepParams::default();
+    let model = TransitionModel::stdlib("thbip2").unwrap();
+    let options = PlanOptions::default();
+    let p = |x, y, yaw| Pose2 { x, y, yaw };
+    let cases = [
+        ("strips", p(1.0, 2.3, 0.0), p(2.3, 2.6, 0.0)),
+        ("strips", p(2.2, 1.7, 0.5), p(3.3, 2.0, 1.0)),
+        ("narrow", p(1.8, 3.1, 0.0), p(3.2, 3.2, 0.0)),
+        ("minimum", p(2.6, 2.2, 3.0), p(1.4, 1.8, 3.0)),
+    ];
+    let mut blocked = 0;
+    for (i, (name, start, goal)) in cases.into_iter().enumerate() {
+        let decl = compiler::footstep::scenarios::scenario(name).unwrap();
+        let map = GridMap::from_decl(&decl, &|p| std::fs::read(p)).unwrap();
+        let terrain = Terrain::new(
+            &map,
+            check_radius(&params, map.resolution),
+            params.sole_outer + map.resolution,
+            params.flatness,
+        );
+        let heuristic = goal_heuristic(&terrain, &params, &model, &options, goal);
+        let region = Goal { pose: goal, tolerance: options.goal_tolerance, yaw_tolerance: options.goal_yaw_tolerance };
+        let run = |at_once: bool| {
+            let mut g = Graph::new(&terrain, &params, &model, &options, &heuristic, region);
+            g.check_swings_at_once = at_once;
+            let roots = [
+                g.add_root(stance(start)[1], stance(start)[0]).unwrap(),
+                g.add_root(stance(start)[0], stance(start)[1]).unwrap(),
+            ];
+            let limits = Limits { max_expansions: 40_000, wall: None, stagnation: None, first_plan: false };
+            let r = ara_star(&mut g, &roots, limits, Instant::now());
+            let plan = r.goal.map(|id| g.path(id));
+            ((r.goal_cost, r.epsilon, r.first_solution.map(|f| f.0), g.expansions, plan), g.deferred_blocked)
+        };
+        let (reference, none) = run(true);
+        let (deferred, found) = run(false);
+        assert!(reference.4.is_some(), "case {i}: a plan");
+        assert_eq!(none, 0, "case {i}");
+        assert_eq!(deferred, reference, "case {i} ({name})");
+        blocked += found;
+    }
+    // The fallback on a blocked pending edge is exercised, not only the clear case.
+    assert!(blocked > 0, "no pending edge was found blocked");
 }

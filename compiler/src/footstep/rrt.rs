@@ -358,7 +358,7 @@ fn refine(graph: &Graph, route: &[(Foothold, f64)], budget: u64, t0: Instant) ->
     }
     let mut corridor: Vec<[f64; 2]> = route.iter().map(|(h, _)| [h.x, h.y]).collect();
     let roots: Vec<u32> =
-        (0..graph.nodes.len() as u32).filter(|&id| graph.nodes[id as usize].parent == super::search::NONE).collect();
+        (0..graph.nodes.len() as u32).filter(|&id| graph.nodes[id as usize].prev() == super::search::ROOT).collect();
     for &r in &roots {
         let h = graph.hold(r);
         corridor.push([h.x, h.y]);

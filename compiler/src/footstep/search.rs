@@ -20,10 +20,23 @@
 //! Ties are broken by `f`, then lower `h`, then creation order: the same input gives the same
 //! plan.
 //!
+//! Swing checks wait for the expansion (lazy evaluation, as in Cohen, Phillips and Likhachev's
+//! Lazy Weighted A*): an edge into a state with no value yet is taken unchecked, the state is
+//! *pending*, and its swing is checked when the state comes up for expansion; most states the
+//! search reaches are never expanded. The search stays exact: an edge into a state that has a
+//! checked value, a closed state or a goal is checked at once, and the other edges into a pending
+//! state are kept as its *offers* (up to `MAX_OFFERS`; beyond them the pending edge is checked
+//! first), so when the pending edge turns out blocked the cheapest offer takes its place. A state
+//! is expanded with the same `g` as if every edge were checked at once
+//! ([`Graph::check_swings_at_once`]); only ties between equal keys may break another way, since
+//! node ids also count states first reached over a blocked swing. On every example and in
+//! `planner_optimality`'s comparison the expansions and plans are the same.
+//!
 //! Memory per generated state: a 16-byte node (in fixed chunks, so growing never copies), 8–16
 //! bytes of index (`u32` slots, load ≤ 1/2) and a 12-byte OPEN entry per push; foothold checks the
-//! terrain windows could not decide are cached (16 bytes each). About 3.4 states are generated
-//! per expansion: ~100–150 B per expansion in all (the bench's 2 s runs peak at 15–45 MB).
+//! terrain windows could not decide are cached (16 bytes each); 12 bytes per offer. About 3.4
+//! states are generated per expansion: ~70–150 B per expansion in all (the bench's 2 s runs peak
+//! at 15–48 MB).
 
 use super::approach::ApproachTable;
 use super::heuristic::DistanceToGoal;
@@ -128,7 +141,8 @@ impl FootKey {
 #[derive(Clone, Debug)]
 pub struct Node {
     key_lo: u32,
-    /// Key bits 32..60 in bits 0..28; flags: goal (31), closed in this round (30), dead end (29).
+    /// Key bits 32..59 in bits 0..27; flags: goal (31), closed in this round (30), dead end (29),
+    /// pending (28).
     key_hi: u32,
     pub g: u32,
     pub parent: u32,
@@ -137,7 +151,8 @@ pub struct Node {
 const GOAL_BIT: u32 = 1 << 31;
 const CLOSED_BIT: u32 = 1 << 30;
 const DEAD_BIT: u32 = 1 << 29;
-const KEY_HI_MASK: u32 = (1 << 29) - 1;
+const PENDING_BIT: u32 = 1 << 28;
+const KEY_HI_MASK: u32 = (1 << 28) - 1;
 
 impl Node {
     fn new(key: u64, goal: bool, dead: bool) -> Node {
@@ -173,12 +188,38 @@ impl Node {
     }
     #[inline]
     fn set_closed(&mut self, closed: bool) {
-        if closed {
-            self.key_hi |= CLOSED_BIT;
+        self.set_flag(CLOSED_BIT, closed);
+    }
+    /// Whether `g` and `parent` come from an edge whose swing is not checked yet (see
+    /// [`Edge::unchecked`]); the state has no checked value then.
+    #[inline]
+    pub fn pending(&self) -> bool {
+        self.key_hi & PENDING_BIT != 0
+    }
+    #[inline]
+    pub fn set_pending(&mut self, pending: bool) {
+        self.set_flag(PENDING_BIT, pending);
+    }
+    #[inline]
+    fn set_flag(&mut self, bit: u32, on: bool) {
+        if on {
+            self.key_hi |= bit;
         } else {
-            self.key_hi &= !CLOSED_BIT;
+            self.key_hi &= !bit;
         }
     }
+}
+
+/// An edge of an expansion: the successor, the step's cost and the successor's `h`.
+#[derive(Clone, Copy, Debug)]
+pub struct Edge {
+    pub to: u32,
+    pub cost: u32,
+    pub h: u32,
+    /// The swing is not checked yet: the successor had no value, so the search only needs the
+    /// swing if it ever expands the successor. The search marks the successor pending when it
+    /// takes this edge, and checks it then ([`Graph::confirm`]).
+    pub unchecked: bool,
 }
 
 /// Nodes in fixed chunks: growing never copies (no doubling peak), ids stay `u32`.
@@ -372,6 +413,8 @@ struct Expansion {
     /// Start of this side's and heading's row in the `[side][heading][placement]` table.
     row: usize,
     improving_only: bool,
+    /// The expanded node.
+    id: u32,
 }
 
 /// The footstep graph: nodes generated so far, their index, and what expanding them needs.
@@ -419,6 +462,114 @@ pub struct Graph<'a> {
     /// (the RRT's extensions: most states a greedy local search reaches are never expanded).
     /// The path to a state is then only known clear up to [`Graph::valid_prefix`].
     pub lazy_swings: bool,
+    /// Check every swing when its edge is generated, as the reference the deferred checks are
+    /// tested against (the same plans, more checks).
+    pub check_swings_at_once: bool,
+    /// Pending edges found blocked when their states came up for expansion.
+    pub deferred_blocked: u64,
+    /// The other edges into pending states, unchecked and no cheaper than the pending one: the
+    /// state's value if the pending edge turns out blocked.
+    offers: Offers,
+    /// Pending states that took an offer as their value during an expansion: the search puts
+    /// them back on OPEN with it.
+    pub repush: Vec<u32>,
+}
+
+/// Offers kept per pending state; a further one first checks the pending edge. Most pending
+/// edges stand (on `strips` 83 of the ~300 k pending states expanded in 2 s were blocked, on
+/// `platforms` 2 %), so the offers are mostly dropped unused, and a bound keeps their memory
+/// small (the 2 s bench runs: ≤ 48 MB in all) for a few more checks (`combined.walk`'s build:
+/// 4.49 G instructions with no bound, 4.63 G with 4, 4.76 G with 2).
+const MAX_OFFERS: usize = 4;
+
+/// An unchecked edge into a pending state, in its state's list.
+#[derive(Clone, Copy, Debug)]
+struct Offer {
+    parent: u32,
+    g: u32,
+    next: u32,
+}
+
+/// Lists of offers by pending state, in one buffer whose freed entries are reused.
+#[derive(Default)]
+struct Offers {
+    entries: Vec<Offer>,
+    heads: FxMap<u32, u32>,
+    free: Option<u32>,
+}
+
+impl Offers {
+    fn push(&mut self, id: u32, parent: u32, g: u32) {
+        let head = self.heads.get(&id).copied().unwrap_or(NONE);
+        let o = Offer { parent, g, next: head };
+        let at = match self.free {
+            Some(f) => {
+                let next = self.entries[f as usize].next;
+                self.free = (next != NONE).then_some(next);
+                self.entries[f as usize] = o;
+                f
+            }
+            None => {
+                self.entries.push(o);
+                (self.entries.len() - 1) as u32
+            }
+        };
+        self.heads.insert(id, at);
+    }
+
+    fn count(&self, id: u32) -> usize {
+        let (mut n, mut cur) = (0, self.heads.get(&id).copied().unwrap_or(NONE));
+        while cur != NONE {
+            n += 1;
+            cur = self.entries[cur as usize].next;
+        }
+        n
+    }
+
+    fn release(&mut self, at: u32) {
+        self.entries[at as usize].next = self.free.unwrap_or(NONE);
+        self.free = Some(at);
+    }
+
+    /// Drops state `id`'s offers.
+    fn clear(&mut self, id: u32) {
+        let mut cur = self.heads.remove(&id).unwrap_or(NONE);
+        while cur != NONE {
+            let next = self.entries[cur as usize].next;
+            self.release(cur);
+            cur = next;
+        }
+    }
+
+    /// Removes the cheapest offer into state `id` from its list (the newest of equal ones).
+    fn take_cheapest(&mut self, id: u32) -> Option<Offer> {
+        let head = *self.heads.get(&id)?;
+        let (mut best, mut best_prev) = (head, NONE);
+        let (mut prev, mut cur) = (head, self.entries[head as usize].next);
+        while cur != NONE {
+            if self.entries[cur as usize].g < self.entries[best as usize].g {
+                (best, best_prev) = (cur, prev);
+            }
+            (prev, cur) = (cur, self.entries[cur as usize].next);
+        }
+        let o = self.entries[best as usize];
+        match (best_prev, o.next) {
+            (NONE, NONE) => {
+                self.heads.remove(&id);
+            }
+            (NONE, next) => {
+                self.heads.insert(id, next);
+            }
+            (p, next) => self.entries[p as usize].next = next,
+        }
+        self.release(best);
+        Some(o)
+    }
+
+    fn bytes(&self) -> usize {
+        self.entries.capacity() * std::mem::size_of::<Offer>()
+            + self.heads.capacity() * (std::mem::size_of::<(u32, u32)>() + 1)
+    }
 }
 
 impl<'a> Graph<'a> {
@@ -474,6 +625,10 @@ impl<'a> Graph<'a> {
             expansions: 0,
             guide_heading: false,
             lazy_swings: false,
+            check_swings_at_once: false,
+            deferred_blocked: 0,
+            offers: Offers::default(),
+            repush: Vec::new(),
         }
     }
 
@@ -516,6 +671,10 @@ impl<'a> Graph<'a> {
             expansions: 0,
             guide_heading: false,
             lazy_swings: false,
+            check_swings_at_once: false,
+            deferred_blocked: 0,
+            offers: Offers::default(),
+            repush: Vec::new(),
         }
     }
 
@@ -755,20 +914,21 @@ impl<'a> Graph<'a> {
         }
     }
 
-    /// Expand node `id`: push `(successor, step cost, successor's h)` into `out` (cleared first)
-    /// for every edge that improves its successor's `g` from node `id`'s current `g` (the only
-    /// edges a search reads).
-    pub fn successors(&mut self, id: u32, out: &mut Vec<(u32, u32, u32)>) {
+    /// Expand node `id`: push an [`Edge`] into `out` (cleared first) for every edge that
+    /// improves its successor's `g` from node `id`'s current `g` (the only edges a search reads).
+    /// The caller takes every one (`g`, parent, [`Node::set_pending`] from
+    /// [`Edge::unchecked`]) and [`Graph::confirm`]s a pending state before expanding it.
+    pub fn successors(&mut self, id: u32, out: &mut Vec<Edge>) {
         self.expand(id, out, true);
     }
 
-    /// [`Graph::successors`] with every valid edge; `h` is exact where the edge improves the
-    /// successor, [`UNREACHED`] otherwise.
-    pub fn all_successors(&mut self, id: u32, out: &mut Vec<(u32, u32, u32)>) {
+    /// [`Graph::successors`] with every valid edge, all of them checked; `h` is exact where the
+    /// edge improves the successor, [`UNREACHED`] otherwise.
+    pub fn all_successors(&mut self, id: u32, out: &mut Vec<Edge>) {
         self.expand(id, out, false);
     }
 
-    fn expand(&mut self, id: u32, out: &mut Vec<(u32, u32, u32)>, improving_only: bool) {
+    fn expand(&mut self, id: u32, out: &mut Vec<Edge>, improving_only: bool) {
         out.clear();
         self.expansions += 1;
         let (foot, z_mm, hold, g_id) = {
@@ -795,6 +955,7 @@ impl<'a> Graph<'a> {
             placing_left,
             row: (side * self.model.heading_bins as usize + foot.k() as usize) * self.model.placements.len(),
             improving_only,
+            id,
         };
         let (mut tried, mut valid) = (0usize, 0usize);
         let mut start = 0usize;
@@ -818,7 +979,7 @@ impl<'a> Graph<'a> {
         }
     }
 
-    fn try_step(&mut self, e: &Expansion, i: usize, step_change: bool, out: &mut Vec<(u32, u32, u32)>) -> bool {
+    fn try_step(&mut self, e: &Expansion, i: usize, step_change: bool, out: &mut Vec<Edge>) -> bool {
         let f = e.f;
         let bins = self.model.heading_bins as i32;
         if !self.apart[e.row + i] {
@@ -859,42 +1020,118 @@ impl<'a> Graph<'a> {
         let key = nk.state(i as u8);
         let other = &e.other;
         let cost = self.edge_cost(other, &hold, dk, rise, cell);
+        let ng = e.support_g.saturating_add(cost);
         let known = self.index.get(key, &self.nodes);
-        match known {
-            Some(s) if self.nodes[s as usize].dead_end() => return true,
-            // An edge that cannot improve its successor is ignored by the search: skip the
-            // swing check, the dearest test of all (the landing was valid, which is what the
-            // dynamic calling counts).
-            Some(s) if e.improving_only && e.support_g.saturating_add(cost) >= self.nodes[s as usize].g => return true,
-            _ => {}
+        if let Some(s) = known {
+            loop {
+                let n = &self.nodes[s as usize];
+                if n.dead_end() {
+                    return true;
+                }
+                // An edge that cannot improve its successor is ignored by the search: skip the
+                // swing check, the dearest test of all (the landing was valid, which is what the
+                // dynamic calling counts). Unless the successor's value is pending: then this
+                // edge is its value if the pending one is blocked, and kept as an offer.
+                if !(e.improving_only && ng >= n.g) {
+                    break;
+                }
+                if !n.pending() {
+                    return true;
+                }
+                if self.offers.count(s) < MAX_OFFERS {
+                    self.offers.push(s, e.id, ng);
+                    return true;
+                }
+                // Enough offers kept: whether the pending edge stands decides instead.
+                if !self.confirm(s) && self.nodes[s as usize].g != UNREACHED {
+                    self.repush.push(s);
+                }
+            }
         }
-        let (a, b) = ((other.x, other.y, other.yaw), (hold.x, hold.y, hold.yaw));
-        if !self.lazy_swings
-            && let Err(r) = swing_clearance_swept(self.terrain, self.params, hold.foot, a, b, z.max(e.other_z))
-        {
-            self.rejects.add(r);
-            return true;
+        // The swing is only needed once the search expands the successor, if the successor
+        // has no value to lose and is no goal (a goal's cost must be a plan's at once): the
+        // search marks it pending and checks it then (most successors are never expanded).
+        let (h, goal) = match known {
+            Some(s) => (UNREACHED, self.nodes[s as usize].goal()),
+            None => {
+                let h = self.h(nk, &hold, &e.support, e.support_bound, i as u8);
+                (h, h != UNREACHED && self.is_goal(self.heading(nk), &hold, &e.support, i as u8))
+            }
+        };
+        // Into a pending state, the pending edge becomes an offer (see `ara_star`).
+        let valueless = known.is_none_or(|s| {
+            let n = &self.nodes[s as usize];
+            n.pending() || (n.g == UNREACHED && !n.closed())
+        });
+        let deferred = !self.lazy_swings && !self.check_swings_at_once && e.improving_only && valueless && !goal;
+        if !self.lazy_swings && !deferred {
+            let (a, b) = ((other.x, other.y, other.yaw), (hold.x, hold.y, hold.yaw));
+            if let Err(r) = swing_clearance_swept(self.terrain, self.params, hold.foot, a, b, z.max(e.other_z)) {
+                self.rejects.add(r);
+                return true;
+            }
         }
         let Some(succ) = known else {
-            let h = self.h(nk, &hold, &e.support, e.support_bound, i as u8);
             let s = self.nodes.len() as u32;
-            let goal = h != UNREACHED && self.is_goal(self.heading(nk), &hold, &e.support, i as u8);
             self.nodes.push(Node::new(key, goal, h == UNREACHED));
             self.index.insert(key, s, &self.nodes);
             if h != UNREACHED {
-                out.push((s, cost, h));
+                out.push(Edge { to: s, cost, h, unchecked: deferred });
             } // else valid but a dead end: no path to the goal from here
             return true;
         };
         // `h` is a function of the state (F and G follow from the key), recomputed, not stored,
         // and only needed when this edge improves the state (else the search ignores it).
-        let h = if e.support_g.saturating_add(cost) < self.nodes[succ as usize].g {
+        let h = if ng < self.nodes[succ as usize].g {
             self.h(nk, &hold, &e.support, e.support_bound, i as u8)
         } else {
             UNREACHED
         };
-        out.push((succ, cost, h));
+        out.push(Edge { to: succ, cost, h, unchecked: deferred });
         true
+    }
+
+    /// Checks the swing of pending state `id`'s edge. Clear: the state keeps its value, no longer
+    /// pending (its offers are all dearer). Blocked: the rejection is recorded and the cheapest
+    /// offer becomes the pending value (no value if there is none). Returns whether it cleared.
+    pub fn confirm(&mut self, id: u32) -> bool {
+        let clear = match self.incoming_swing(id) {
+            Some((Err(r), _)) => {
+                self.rejects.add(r);
+                false
+            }
+            _ => true,
+        };
+        if clear {
+            self.nodes[id as usize].set_pending(false);
+            self.offers.clear(id);
+            return true;
+        }
+        self.deferred_blocked += 1;
+        let n = &mut self.nodes[id as usize];
+        match self.offers.take_cheapest(id) {
+            Some(o) => (n.g, n.parent) = (o.g, o.parent),
+            None => {
+                n.g = UNREACHED;
+                n.set_pending(false);
+            }
+        }
+        false
+    }
+
+    /// Checks pending state `id` until its value is a checked one: `g` then (or [`UNREACHED`]).
+    pub fn settle(&mut self, id: u32) -> u32 {
+        while self.nodes[id as usize].pending() && !self.confirm(id) {}
+        self.nodes[id as usize].g
+    }
+
+    /// Before a cheaper unchecked edge replaces pending state `id`'s: its edge becomes an offer.
+    pub fn displace(&mut self, id: u32) {
+        let n = &self.nodes[id as usize];
+        if n.pending() {
+            let (parent, g) = (n.parent, n.g);
+            self.offers.push(id, parent, g);
+        }
     }
 
     /// The cost of swinging the foot at `from` to `to`, `dk` heading bins from the support foot,
@@ -952,7 +1189,10 @@ impl<'a> Graph<'a> {
 
     /// Bytes held by the graph's nodes and indexes (approximate: capacities times entry sizes).
     pub fn memory_bytes(&self) -> usize {
-        self.nodes.bytes() + self.index.slots.len() * 4 + self.feet.capacity() * (std::mem::size_of::<(u64, u32)>() + 1)
+        self.nodes.bytes()
+            + self.index.slots.len() * 4
+            + self.feet.capacity() * (std::mem::size_of::<(u64, u32)>() + 1)
+            + self.offers.bytes()
     }
 }
 
@@ -1009,7 +1249,7 @@ fn goal_shot(
     eps: f64,
     open: &mut BinaryHeap<Reverse<(u32, u32, u32)>>,
     incons: &mut Vec<(u32, u32)>,
-    succ: &mut Vec<(u32, u32, u32)>,
+    succ: &mut Vec<Edge>,
 ) -> Option<(u32, u32)> {
     let targets = goal_targets(graph.model.nominal_width, graph.goal.pose);
     let mut visited: Vec<u32> = vec![id];
@@ -1018,7 +1258,7 @@ fn goal_shot(
         graph.all_successors(cur, succ);
         let g_cur = graph.nodes[cur as usize].g;
         let mut best: Option<(f64, u32, u32, u32)> = None;
-        for &(s, c, h) in succ.iter() {
+        for &Edge { to: s, cost: c, h, .. } in succ.iter() {
             if visited.contains(&s) {
                 continue;
             }
@@ -1033,12 +1273,25 @@ fn goal_shot(
                 best = Some((metric, s, c, h));
             }
         }
-        let (_, s, c, h) = best?;
+        let (_, s, c, mut h) = best?;
         let ng = g_cur.saturating_add(c);
+        if graph.nodes[s as usize].pending() {
+            if ng < graph.nodes[s as usize].g {
+                graph.offers.clear(s); // all dearer than this checked edge
+            } else {
+                // The shot goes on from `s`: its value must be a plan's.
+                let g = graph.settle(s);
+                h = graph.h_of(s);
+                if g != UNREACHED {
+                    push_open(open, Reverse((f_key(g, h, eps), h, s)));
+                }
+            }
+        }
         let sn = &mut graph.nodes[s as usize];
         if ng < sn.g {
             sn.g = ng;
             sn.parent = cur;
+            sn.set_pending(false);
             if sn.closed() {
                 incons.push((s, h));
             } else {
@@ -1213,6 +1466,15 @@ pub fn ara_star_with_hand_over(
                 stop = Stop::Budget;
                 break 'outer;
             }
+            // Reached over an edge whose swing was left for now: check it. Blocked, the state
+            // goes back to OPEN with its next offer, if it has one, instead of being expanded.
+            if graph.nodes[id as usize].pending() && !graph.confirm(id) {
+                let g = graph.nodes[id as usize].g;
+                if g != UNREACHED {
+                    push_open(&mut open, Reverse((key(g, h, eps), h, id))); // the next offer, pending
+                }
+                continue;
+            }
             graph.nodes[id as usize].set_closed(true);
             if graph.lazy_swings && !graph.swing_clears(id) {
                 continue; // reached over a swing taken on trust, which is blocked: not expanded
@@ -1257,12 +1519,20 @@ pub fn ara_star_with_hand_over(
                 }
             }
             graph.successors(id, &mut succ);
-            for &(s, c, sh) in &succ {
+            while let Some(s) = graph.repush.pop() {
+                let (g, h) = (graph.nodes[s as usize].g, graph.h_of(s));
+                push_open(&mut open, Reverse((key(g, h, eps), h, s)));
+            }
+            for &Edge { to: s, cost: c, h: sh, unchecked } in &succ {
                 let ng = g.saturating_add(c);
+                if ng < graph.nodes[s as usize].g && unchecked {
+                    graph.displace(s);
+                }
                 let sn = &mut graph.nodes[s as usize];
                 if ng < sn.g {
                     sn.g = ng;
                     sn.parent = id;
+                    sn.set_pending(unchecked);
                     if sn.goal() && ng < goal_g {
                         goal_g = ng;
                         best_goal = Some(s);
@@ -1318,7 +1588,9 @@ pub fn ara_star_with_hand_over(
         }
         for (id, h) in ids {
             let n = &graph.nodes[id as usize];
-            push_open(&mut open, Reverse((key(n.g, h, eps), h, id)));
+            if n.g != UNREACHED {
+                push_open(&mut open, Reverse((key(n.g, h, eps), h, id)));
+            } // else an entry of a state whose pending edge was blocked
         }
     }
     // The bound: goal cost over the smallest g + h still open or inconsistent (h without the
