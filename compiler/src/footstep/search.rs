@@ -222,24 +222,31 @@ pub struct Edge {
     pub unchecked: bool,
 }
 
-/// Nodes in fixed chunks: growing never copies (no doubling peak), ids stay `u32`.
-#[derive(Default)]
-pub struct Nodes {
-    chunks: Vec<Vec<Node>>,
+/// A vector in fixed chunks: growing never copies (no doubling peak), ids stay `u32`.
+pub struct Chunked<T> {
+    chunks: Vec<Vec<T>>,
     len: usize,
 }
+
+pub type Nodes = Chunked<Node>;
 
 const CHUNK_BITS: usize = 14;
 const CHUNK: usize = 1 << CHUNK_BITS;
 
-impl Nodes {
+impl<T> Default for Chunked<T> {
+    fn default() -> Chunked<T> {
+        Chunked { chunks: Vec::new(), len: 0 }
+    }
+}
+
+impl<T> Chunked<T> {
     pub fn len(&self) -> usize {
         self.len
     }
     pub fn is_empty(&self) -> bool {
         self.len == 0
     }
-    fn push(&mut self, n: Node) {
+    fn push(&mut self, n: T) {
         if self.len.is_multiple_of(CHUNK) {
             self.chunks.push(Vec::with_capacity(CHUNK));
         }
@@ -247,21 +254,21 @@ impl Nodes {
         self.len += 1;
     }
     fn bytes(&self) -> usize {
-        self.chunks.len() * CHUNK * std::mem::size_of::<Node>()
+        self.chunks.len() * CHUNK * std::mem::size_of::<T>()
     }
 }
 
-impl std::ops::Index<usize> for Nodes {
-    type Output = Node;
+impl<T> std::ops::Index<usize> for Chunked<T> {
+    type Output = T;
     #[inline]
-    fn index(&self, i: usize) -> &Node {
+    fn index(&self, i: usize) -> &T {
         &self.chunks[i >> CHUNK_BITS][i & (CHUNK - 1)]
     }
 }
 
-impl std::ops::IndexMut<usize> for Nodes {
+impl<T> std::ops::IndexMut<usize> for Chunked<T> {
     #[inline]
-    fn index_mut(&mut self, i: usize) -> &mut Node {
+    fn index_mut(&mut self, i: usize) -> &mut T {
         &mut self.chunks[i >> CHUNK_BITS][i & (CHUNK - 1)]
     }
 }
@@ -478,8 +485,9 @@ pub struct Graph<'a> {
 /// Offers kept per pending state; a further one first checks the pending edge. Most pending
 /// edges stand (on `strips` 83 of the ~300 k pending states expanded in 2 s were blocked, on
 /// `platforms` 2 %), so the offers are mostly dropped unused, and a bound keeps their memory
-/// small (the 2 s bench runs: ≤ 48 MB in all) for a few more checks (`combined.walk`'s build:
-/// 4.49 G instructions with no bound, 4.63 G with 4, 4.76 G with 2).
+/// small (with none, the bench's 2 s runs on the 5 m maps peaked at 73–75 MB; with 4, 45–50 MB)
+/// for a few more checks (`combined.walk`'s build: 4.49 G instructions with no bound, 4.60 G
+/// with 4, 4.74 G with 2).
 const MAX_OFFERS: usize = 4;
 
 /// An unchecked edge into a pending state, in its state's list.
@@ -490,18 +498,25 @@ struct Offer {
     next: u32,
 }
 
-/// Lists of offers by pending state, in one buffer whose freed entries are reused.
+/// Lists of offers by pending state, in one buffer whose freed entries are reused; each state's
+/// list head by node id (4 bytes a node: cheaper than a map of the ~30 % of nodes with offers).
 #[derive(Default)]
 struct Offers {
-    entries: Vec<Offer>,
-    heads: FxMap<u32, u32>,
+    entries: Chunked<Offer>,
+    heads: Chunked<u32>,
     free: Option<u32>,
 }
 
 impl Offers {
+    fn head(&self, id: u32) -> u32 {
+        if (id as usize) < self.heads.len() { self.heads[id as usize] } else { NONE }
+    }
+
     fn push(&mut self, id: u32, parent: u32, g: u32) {
-        let head = self.heads.get(&id).copied().unwrap_or(NONE);
-        let o = Offer { parent, g, next: head };
+        while self.heads.len() <= id as usize {
+            self.heads.push(NONE);
+        }
+        let o = Offer { parent, g, next: self.heads[id as usize] };
         let at = match self.free {
             Some(f) => {
                 let next = self.entries[f as usize].next;
@@ -514,11 +529,11 @@ impl Offers {
                 (self.entries.len() - 1) as u32
             }
         };
-        self.heads.insert(id, at);
+        self.heads[id as usize] = at;
     }
 
     fn count(&self, id: u32) -> usize {
-        let (mut n, mut cur) = (0, self.heads.get(&id).copied().unwrap_or(NONE));
+        let (mut n, mut cur) = (0, self.head(id));
         while cur != NONE {
             n += 1;
             cur = self.entries[cur as usize].next;
@@ -533,7 +548,10 @@ impl Offers {
 
     /// Drops state `id`'s offers.
     fn clear(&mut self, id: u32) {
-        let mut cur = self.heads.remove(&id).unwrap_or(NONE);
+        let mut cur = self.head(id);
+        if cur != NONE {
+            self.heads[id as usize] = NONE;
+        }
         while cur != NONE {
             let next = self.entries[cur as usize].next;
             self.release(cur);
@@ -543,7 +561,10 @@ impl Offers {
 
     /// Removes the cheapest offer into state `id` from its list (the newest of equal ones).
     fn take_cheapest(&mut self, id: u32) -> Option<Offer> {
-        let head = *self.heads.get(&id)?;
+        let head = self.head(id);
+        if head == NONE {
+            return None;
+        }
         let (mut best, mut best_prev) = (head, NONE);
         let (mut prev, mut cur) = (head, self.entries[head as usize].next);
         while cur != NONE {
@@ -553,22 +574,16 @@ impl Offers {
             (prev, cur) = (cur, self.entries[cur as usize].next);
         }
         let o = self.entries[best as usize];
-        match (best_prev, o.next) {
-            (NONE, NONE) => {
-                self.heads.remove(&id);
-            }
-            (NONE, next) => {
-                self.heads.insert(id, next);
-            }
-            (p, next) => self.entries[p as usize].next = next,
+        match best_prev {
+            NONE => self.heads[id as usize] = o.next,
+            p => self.entries[p as usize].next = o.next,
         }
         self.release(best);
         Some(o)
     }
 
     fn bytes(&self) -> usize {
-        self.entries.capacity() * std::mem::size_of::<Offer>()
-            + self.heads.capacity() * (std::mem::size_of::<(u32, u32)>() + 1)
+        self.entries.bytes() + self.heads.bytes()
     }
 }
 
