@@ -35,8 +35,8 @@
 //! Memory per generated state: a 16-byte node (in fixed chunks, so growing never copies), 8–16
 //! bytes of index (`u32` slots, load ≤ 1/2) and a 12-byte OPEN entry per push; foothold checks the
 //! terrain windows could not decide are cached (16 bytes each); 12 bytes per offer. About 3.4
-//! states are generated per expansion: ~70–150 B per expansion in all (the bench's 2 s runs peak
-//! at 15–48 MB).
+//! states are generated per expansion: ~70–200 B per expansion in all (the bench's 2 s runs peak
+//! at 15–50 MB on the 5 m maps).
 
 use super::approach::ApproachTable;
 use super::heuristic::DistanceToGoal;
@@ -197,7 +197,7 @@ impl Node {
         self.key_hi & PENDING_BIT != 0
     }
     #[inline]
-    pub fn set_pending(&mut self, pending: bool) {
+    fn set_pending(&mut self, pending: bool) {
         self.set_flag(PENDING_BIT, pending);
     }
     #[inline]
@@ -218,7 +218,7 @@ pub struct Edge {
     pub h: u32,
     /// The swing is not checked yet: the successor had no value, so the search only needs the
     /// swing if it ever expands the successor. The search marks the successor pending when it
-    /// takes this edge, and checks it then ([`Graph::confirm`]).
+    /// takes this edge, and checks it then.
     pub unchecked: bool,
 }
 
@@ -479,7 +479,7 @@ pub struct Graph<'a> {
     offers: Offers,
     /// Pending states that took an offer as their value during an expansion: the search puts
     /// them back on OPEN with it.
-    pub repush: Vec<u32>,
+    repush: Vec<u32>,
 }
 
 /// Offers kept per pending state; a further one first checks the pending edge. Most pending
@@ -931,8 +931,8 @@ impl<'a> Graph<'a> {
 
     /// Expand node `id`: push an [`Edge`] into `out` (cleared first) for every edge that
     /// improves its successor's `g` from node `id`'s current `g` (the only edges a search reads).
-    /// The caller takes every one (`g`, parent, [`Node::set_pending`] from
-    /// [`Edge::unchecked`]) and [`Graph::confirm`]s a pending state before expanding it.
+    /// The caller takes every one (`g`, parent, pending if [`Edge::unchecked`]) and checks a
+    /// pending state's swing before expanding it (as [`ara_star`] does).
     pub fn successors(&mut self, id: u32, out: &mut Vec<Edge>) {
         self.expand(id, out, true);
     }
@@ -1109,7 +1109,7 @@ impl<'a> Graph<'a> {
     /// Checks the swing of pending state `id`'s edge. Clear: the state keeps its value, no longer
     /// pending (its offers are all dearer). Blocked: the rejection is recorded and the cheapest
     /// offer becomes the pending value (no value if there is none). Returns whether it cleared.
-    pub fn confirm(&mut self, id: u32) -> bool {
+    fn confirm(&mut self, id: u32) -> bool {
         let clear = match self.incoming_swing(id) {
             Some((Err(r), _)) => {
                 self.rejects.add(r);
@@ -1135,13 +1135,13 @@ impl<'a> Graph<'a> {
     }
 
     /// Checks pending state `id` until its value is a checked one: `g` then (or [`UNREACHED`]).
-    pub fn settle(&mut self, id: u32) -> u32 {
+    fn settle(&mut self, id: u32) -> u32 {
         while self.nodes[id as usize].pending() && !self.confirm(id) {}
         self.nodes[id as usize].g
     }
 
     /// Before a cheaper unchecked edge replaces pending state `id`'s: its edge becomes an offer.
-    pub fn displace(&mut self, id: u32) {
+    fn displace(&mut self, id: u32) {
         let n = &self.nodes[id as usize];
         if n.pending() {
             let (parent, g) = (n.parent, n.g);
