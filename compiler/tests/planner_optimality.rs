@@ -80,6 +80,11 @@ fn exhaustive(
     None
 }
 
+/// The planner's terrain precomputation of `map`, as `navigate`'s callers make it.
+fn terrain_of<'a>(map: &'a GridMap, params: &FootstepParams) -> Terrain<'a> {
+    Terrain::new(map, check_radius(params, map.resolution), params.sole_outer + map.resolution, params.flatness)
+}
+
 fn small_map(features: Vec<FeatureKind>) -> GridMap {
     sized_map([1.0, 0.8], features)
 }
@@ -131,12 +136,7 @@ fn astar_at_epsilon_one_matches_exhaustive_search() {
     // The free-space approach bound must keep A* exact too.
     let approach = ApproachTable::for_options(&model, &options);
     for (i, (map, start, goal)) in cases.enumerate() {
-        let terrain = Terrain::new(
-            &map,
-            check_radius(&params, map.resolution),
-            params.sole_outer + map.resolution,
-            params.flatness,
-        );
+        let terrain = terrain_of(&map, &params);
         let want = exhaustive(&terrain, &params, &model, &options, stance(start), goal).expect("a plan exists");
         let run = |options: &PlanOptions, deadline: f64| {
             let (s, a) = (stance(start), Some(&approach));
@@ -192,21 +192,14 @@ fn deferred_swing_checks_plan_as_checking_every_edge_at_once() {
     for (i, (name, start, goal)) in cases.into_iter().enumerate() {
         let decl = compiler::footstep::scenarios::scenario(name).unwrap();
         let map = GridMap::from_decl(&decl, &|p| std::fs::read(p)).unwrap();
-        let terrain = Terrain::new(
-            &map,
-            check_radius(&params, map.resolution),
-            params.sole_outer + map.resolution,
-            params.flatness,
-        );
+        let terrain = terrain_of(&map, &params);
         let heuristic = goal_heuristic(&terrain, &params, &model, &options, goal);
         let region = Goal { pose: goal, tolerance: options.goal_tolerance, yaw_tolerance: options.goal_yaw_tolerance };
         let run = |at_once: bool| {
             let mut g = Graph::new(&terrain, &params, &model, &options, &heuristic, region);
             g.check_swings_at_once = at_once;
-            let roots = [
-                g.add_root(stance(start)[1], stance(start)[0]).unwrap(),
-                g.add_root(stance(start)[0], stance(start)[1]).unwrap(),
-            ];
+            let [left, right] = stance(start);
+            let roots = [g.add_root(right, left).unwrap(), g.add_root(left, right).unwrap()];
             let limits = Limits { max_expansions: 40_000, wall: None, stagnation: None, first_plan: false };
             let r = ara_star(&mut g, &roots, limits, Instant::now());
             let plan = r.goal.map(|id| g.path(id));
