@@ -55,3 +55,100 @@ fn astar_alone_gets_around_the_local_minimum_with_the_guide() {
     let unguided = plan(false);
     assert_eq!(unguided.diagnostics.first().map(|d| d.code), Some("E0407"), "{:?}", unguided.diagnostics);
 }
+
+/// Follows the guide's bearings from `from` in 2 cm steps until within 0.2 m of `goal`: the
+/// closest approach (m) to the boxes `[x0, y0, x1, y1]` on the way, `None` if it never arrives.
+fn walk_descent(h: &DistanceToGoal, from: [f64; 2], goal: [f64; 2], boxes: &[[f64; 4]]) -> Option<f64> {
+    let (mut p, mut closest) = (from, f64::INFINITY);
+    for _ in 0..2000 {
+        if (p[0] - goal[0]).hypot(p[1] - goal[1]) < 0.2 {
+            return Some(closest);
+        }
+        for b in boxes {
+            let dx = (b[0] - p[0]).max(p[0] - b[2]).max(0.0);
+            let dy = (b[1] - p[1]).max(p[1] - b[3]).max(0.0);
+            closest = closest.min(dx.hypot(dy));
+        }
+        let d = h.descent(p[0], p[1])?;
+        p = [p[0] + 0.02 * d.cos(), p[1] + 0.02 * d.sin()];
+    }
+    None
+}
+
+fn guide_on(boxes: &[[f64; 4]], goal: [f64; 2], crowding: f32) -> DistanceToGoal {
+    let params = FootstepParams::default();
+    let features = boxes
+        .iter()
+        .map(|b| Feature {
+            kind: FeatureKind::Box {
+                center: [(b[0] + b[2]) / 2.0, (b[1] + b[3]) / 2.0],
+                size: [b[2] - b[0], b[3] - b[1]],
+                yaw: 0.0,
+                height: 0.5,
+            },
+            span: Default::default(),
+        })
+        .collect();
+    let map = GridMap::from_decl(&map_decl("walls", [5.0, 5.0], 0.01, features), &|p| std::fs::read(p)).unwrap();
+    let terrain = Terrain::new(&map, check_radius(&params, 0.01), params.sole_outer + 0.01, params.flatness);
+    DistanceToGoal::new(&terrain, goal, 0.1, [goal, goal], 0.1, params.step_over_height, params.sole_outer)
+        .with_descent_crowding(crowding)
+}
+
+#[test]
+fn the_descent_rounds_a_wall_end_wider_and_still_takes_a_narrow_gap() {
+    let goal = [4.5, 2.5];
+    let crowding = compiler::footstep::heuristic::GUIDE_CROWDING;
+    // Beside the end of a wall (x 2.4 … 2.6 m, up to y = 3.5 m), on the start side: the exact
+    // distances point at the corner the shortest ankle path grazes; with the crowding cost the
+    // way goes on up along the wall and round its end with room.
+    let wall = [[2.4, 0.5, 2.6, 3.5]];
+    let (exact, crowded) = (guide_on(&wall, goal, 0.0), guide_on(&wall, goal, crowding));
+    let north = std::f64::consts::FRAC_PI_2;
+    let bearing = |h: &DistanceToGoal, x: f64, y: f64| h.descent(x, y).expect("a descent");
+    // 10 cm from the wall, 30 cm below its end.
+    assert!(angle_between(bearing(&exact, 2.3, 3.2), north) > 0.6, "{}", bearing(&exact, 2.3, 3.2));
+    assert!(angle_between(bearing(&crowded, 2.3, 3.2), north) < 0.3, "{}", bearing(&crowded, 2.3, 3.2));
+    // 20 cm from the wall, 10 cm below its end: the exact way heads at the end face.
+    assert!(bearing(&exact, 2.2, 3.4).abs() < 0.2, "{}", bearing(&exact, 2.2, 3.4));
+    assert!(bearing(&crowded, 2.2, 3.4) > 0.6, "{}", bearing(&crowded, 2.2, 3.4));
+    // Through a 0.5 m gap, narrower than twice the berth: following the bearings still takes it.
+    let walls = [[2.4, 0.0, 2.6, 3.0], [2.4, 3.5, 2.6, 5.0]];
+    let closest = walk_descent(&guide_on(&walls, goal, crowding), [1.5, 2.5], goal, &walls).expect("through the gap");
+    assert!(closest < 0.25, "{closest}");
+}
+
+#[test]
+fn astar_alone_finds_a_first_plan_around_corners_in_few_expansions() {
+    let params = FootstepParams::default();
+    let model = TransitionModel::stdlib("thbip2").unwrap();
+    let options = PlanOptions::default();
+    let stance = |p: language::ir::Pose2| {
+        let (s, c) = p.yaw.sin_cos();
+        [language::ir::Foot::Left, language::ir::Foot::Right].map(|foot| {
+            let side = if foot == language::ir::Foot::Left { 0.05 } else { -0.05 };
+            compiler::plan::Foothold { foot, x: p.x - s * side, y: p.y + c * side, z: 0.0, yaw: p.yaw }
+        })
+    };
+    // Before the bearings kept a berth: 16.7 k (narrow) and 79.6 k (minimum) expansions.
+    for (name, most) in [("narrow", 3_000), ("minimum", 1_000)] {
+        let map = GridMap::from_decl(&scenario(name).unwrap(), &|p| std::fs::read(p)).unwrap();
+        let terrain = compiler::footstep::lower::planning_terrain(&map, &params);
+        let out = compiler::footstep::navigate::navigate(
+            &terrain,
+            &params,
+            &model,
+            None,
+            &options,
+            stance(START),
+            GOAL,
+            PlannerChoice::AStar,
+            1.0,
+            0,
+            Default::default(),
+        );
+        assert!(out.failure.is_none(), "{name}: {:?}", out.failure);
+        let (expansions, _) = out.first_solution.expect("a first plan");
+        assert!(expansions <= most, "{name}: first plan after {expansions} expansions");
+    }
+}

@@ -32,9 +32,13 @@ fn trap() -> MapDecl {
 }
 
 fn plan(decl: MapDecl, planner: PlannerChoice, deadline: f64) -> (GridMap, PlanOutcome) {
+    plan_with(decl, planner, deadline, &PlanOptions::default())
+}
+
+fn plan_with(decl: MapDecl, planner: PlannerChoice, deadline: f64, options: &PlanOptions) -> (GridMap, PlanOutcome) {
     let map = GridMap::from_decl(&decl, &|p| std::fs::read(p)).unwrap();
     let m = mission(Some(decl), START, vec![nav(GOAL, planner, deadline)]);
-    let out = plan_mission_detailed(&m, &map, &FootstepParams::default(), &PlanOptions::default());
+    let out = plan_mission_detailed(&m, &map, &FootstepParams::default(), options);
     (map, out)
 }
 
@@ -126,12 +130,18 @@ fn bridge_test_finds_the_gap_and_no_corner() {
 
 #[test]
 fn auto_hands_the_local_minimum_over_to_rrt() {
-    let (map, out) = plan(trap(), PlannerChoice::Auto, 0.3);
+    // Without the heading guide A* stagnates in the U (with it, it now rounds the arm's end).
+    let unguided = PlanOptions { heading_guide: false, ..PlanOptions::default() };
+    let (map, out) = plan_with(trap(), PlannerChoice::Auto, 0.3, &unguided);
     assert_reaches_goal("trap auto", &map, &out);
     assert_eq!(out.plan.navigation[0].planner, "RRT", "A* stagnates in the U and auto switches");
     // A* alone with the same budget does not get out of the U.
-    let (_, astar) = plan(trap(), PlannerChoice::AStar, 0.3);
+    let (_, astar) = plan_with(trap(), PlannerChoice::AStar, 0.3, &unguided);
     assert_eq!(astar.diagnostics.first().map(|d| d.code), Some("E0407"));
+    // Guided, A* alone plans around it within that budget, and auto keeps A*'s plan.
+    let (map, out) = plan(trap(), PlannerChoice::Auto, 0.3);
+    assert_reaches_goal("trap auto, guided", &map, &out);
+    assert_eq!(out.plan.navigation[0].planner, "A*");
 }
 
 /// Each foot's remaining swing length along `steps` from step `k` on (both feet's positions after
@@ -349,7 +359,8 @@ fn creeping_along_a_wall_is_stagnation() {
     let heuristic = goal_heuristic(&terrain, &params, &model, &options, GOAL).with_descent();
     let region = Goal { pose: GOAL, tolerance: options.goal_tolerance, yaw_tolerance: options.goal_yaw_tolerance };
     let mut graph = Graph::new(&terrain, &params, &model, &options, &heuristic, region);
-    graph.guide_heading = true;
+    // Unguided: the guide now leads A* around the arm's end instead (`planner_guide`).
+    graph.guide_heading = false;
     let start = goal_footholds(&model, START);
     let roots: Vec<u32> =
         [(start[1], start[0]), (start[0], start[1])].iter().filter_map(|(s, o)| graph.add_root(*s, *o).ok()).collect();

@@ -367,10 +367,65 @@ impl DistanceToGoal {
 
     /// The same bound, with the bearings [`DistanceToGoal::descent`] reads (a walk of
     /// [`LOOK_AHEAD`] down the grid from every cell: only the searches that use them pay for it).
-    pub fn with_descent(mut self) -> DistanceToGoal {
+    ///
+    /// The bearings follow distances that keep a berth from obstacles: the shortest ankle path
+    /// hugs every corner at the swing corridor's half-width, where no stance turns, and a search
+    /// ordered by it piles up there (A* alone on `minimum` spent 80 k expansions at the tip of
+    /// the U's arm). A move through a cell closer than [`GUIDE_BERTH`] to anything unreachable
+    /// costs more, up to `1 + GUIDE_CROWDING` times its length next to it (the inflation of a
+    /// navigation cost map), so the way leads wide where there is room and still through a
+    /// passage narrower than the berth.
+    pub fn with_descent(self) -> DistanceToGoal {
+        self.with_descent_crowding(GUIDE_CROWDING)
+    }
+
+    /// [`DistanceToGoal::with_descent`] with another crowding cost (0: the exact distances).
+    pub fn with_descent_crowding(mut self, crowding: f32) -> DistanceToGoal {
         if self.bounded {
             let moves = (LOOK_AHEAD / self.cell).round().max(1.0) as usize;
-            self.descent = descent_bearings(&self.dist, self.nx, self.ny, moves);
+            let (nx, ny) = (self.nx, self.ny);
+            // Chebyshev distance (coarse cells) to the nearest unreachable cell or beyond the grid's
+            // edge: a breadth-first search over 8-neighbours from them (the unreachable first).
+            let mut room = vec![u32::MAX; nx * ny];
+            let mut queue = std::collections::VecDeque::new();
+            let edge = |i: usize| {
+                let (x, y) = (i % nx, i / nx);
+                x == 0 || y == 0 || x + 1 == nx || y + 1 == ny
+            };
+            for (i, d) in self.dist.iter().enumerate() {
+                if !d.is_finite() {
+                    room[i] = 0;
+                    queue.push_back(i);
+                }
+            }
+            for (i, r) in room.iter_mut().enumerate() {
+                if *r > 1 && edge(i) {
+                    *r = 1;
+                    queue.push_back(i);
+                }
+            }
+            while let Some(i) = queue.pop_front() {
+                let (cx, cy) = ((i % nx) as i64, (i / nx) as i64);
+                for (dx, dy) in [(1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1)] {
+                    let (qx, qy) = (cx + dx, cy + dy);
+                    if qx >= 0 && qy >= 0 && (qx as usize) < nx && (qy as usize) < ny {
+                        let j = qy as usize * nx + qx as usize;
+                        if room[j] > room[i] + 1 {
+                            room[j] = room[i] + 1;
+                            queue.push_back(j);
+                        }
+                    }
+                }
+            }
+            let berth = (GUIDE_BERTH / self.cell).max(1.0) as f32;
+            let weight: Vec<u32> = room
+                .iter()
+                .map(|&r| {
+                    let short = ((berth - r as f32) / berth).max(0.0);
+                    (1000.0 * (1.0 + crowding * short * short)).round() as u32
+                })
+                .collect();
+            self.descent = descent_bearings(&inflated_distances(&self.dist, &weight, nx), nx, ny, moves);
         }
         self
     }
@@ -401,10 +456,57 @@ impl DistanceToGoal {
 /// How far down the descent [`DistanceToGoal::descent`] looks (m).
 pub const LOOK_AHEAD: f64 = 0.5;
 
-/// For every cell of a distance grid, the bearing from it to where `moves` steps of steepest
-/// descent (to the 8-neighbour of least distance, while it is less) end; NaN where there is no
-/// first move.
-fn descent_bearings(dist: &[f32], nx: usize, ny: usize, moves: usize) -> Vec<f32> {
+/// The berth (m) the heading guide's bearings keep from anything unreachable where there is
+/// room, and how much dearer a move is in a cell with no room at all (see
+/// [`DistanceToGoal::with_descent`]).
+pub const GUIDE_BERTH: f64 = 0.3;
+pub const GUIDE_CROWDING: f32 = 8.0;
+
+/// Distances from the goal cells (distance 0 in `dist`) over the reachable cells, a move
+/// costing its length times the mean of its two cells' `weight` (1000 = no crowding);
+/// `u64::MAX` where `dist` is +∞. Integers: no floating-point ties or rounding.
+fn inflated_distances(dist: &[f32], weight: &[u32], nx: usize) -> Vec<u64> {
+    let ny = dist.len() / nx;
+    let mut out = vec![u64::MAX; dist.len()];
+    let mut heap = BinaryHeap::new();
+    for (i, &d) in dist.iter().enumerate() {
+        if d == 0.0 {
+            out[i] = 0;
+            heap.push(Reverse((0u64, i as u32)));
+        }
+    }
+    while let Some(Reverse((d, i))) = heap.pop() {
+        let i = i as usize;
+        if d > out[i] {
+            continue;
+        }
+        let (cx, cy) = ((i % nx) as i64, (i / nx) as i64);
+        for (dx, dy, len) in
+            [(1, 0, 10), (-1, 0, 10), (0, 1, 10), (0, -1, 10), (1, 1, 14), (1, -1, 14), (-1, 1, 14), (-1, -1, 14)]
+        {
+            let (qx, qy) = (cx + dx, cy + dy);
+            if qx < 0 || qy < 0 || qx as usize >= nx || qy as usize >= ny {
+                continue;
+            }
+            let j = qy as usize * nx + qx as usize;
+            if !dist[j].is_finite() {
+                continue;
+            }
+            // Sides 10, diagonals 14: the octile metric in integers.
+            let nd = d + len * (weight[i] + weight[j]) as u64;
+            if nd < out[j] {
+                out[j] = nd;
+                heap.push(Reverse((nd, j as u32)));
+            }
+        }
+    }
+    out
+}
+
+/// For every cell of a distance grid (`u64::MAX`: unreachable), the bearing from it to where
+/// `moves` steps of steepest descent (to the 8-neighbour of least distance, while it is less)
+/// end; NaN where there is no first move.
+fn descent_bearings(dist: &[u64], nx: usize, ny: usize, moves: usize) -> Vec<f32> {
     let next = |i: usize| {
         let (cx, cy) = ((i % nx) as i64, (i / nx) as i64);
         let mut best = (dist[i], i);
@@ -421,7 +523,7 @@ fn descent_bearings(dist: &[f32], nx: usize, ny: usize, moves: usize) -> Vec<f32
     };
     (0..nx * ny)
         .map(|i| {
-            if !dist[i].is_finite() {
+            if dist[i] == u64::MAX {
                 return f32::NAN;
             }
             let mut end = i;
