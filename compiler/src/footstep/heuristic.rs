@@ -507,20 +507,23 @@ fn inflated_distances(dist: &[f32], weight: &[u32], nx: usize) -> Vec<u64> {
 /// `moves` steps of steepest descent (to the 8-neighbour of least distance, while it is less)
 /// end; NaN where there is no first move.
 fn descent_bearings(dist: &[u64], nx: usize, ny: usize, moves: usize) -> Vec<f32> {
-    let next = |i: usize| {
-        let (cx, cy) = ((i % nx) as i64, (i / nx) as i64);
-        let mut best = (dist[i], i);
-        for (dx, dy) in [(1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1)] {
-            let (qx, qy) = (cx + dx, cy + dy);
-            if qx >= 0 && qy >= 0 && (qx as usize) < nx && (qy as usize) < ny {
-                let j = qy as usize * nx + qx as usize;
-                if dist[j] < best.0 {
-                    best = (dist[j], j);
+    // Each cell's first move, once (every walk of `moves` steps then only follows them).
+    let next: Vec<u32> = (0..nx * ny)
+        .map(|i| {
+            let (cx, cy) = ((i % nx) as i64, (i / nx) as i64);
+            let mut best = (dist[i], i);
+            for (dx, dy) in [(1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1)] {
+                let (qx, qy) = (cx + dx, cy + dy);
+                if qx >= 0 && qy >= 0 && (qx as usize) < nx && (qy as usize) < ny {
+                    let j = qy as usize * nx + qx as usize;
+                    if dist[j] < best.0 {
+                        best = (dist[j], j);
+                    }
                 }
             }
-        }
-        (best.1 != i).then_some(best.1)
-    };
+            best.1 as u32
+        })
+        .collect();
     (0..nx * ny)
         .map(|i| {
             if dist[i] == u64::MAX {
@@ -528,10 +531,7 @@ fn descent_bearings(dist: &[u64], nx: usize, ny: usize, moves: usize) -> Vec<f32
             }
             let mut end = i;
             for _ in 0..moves {
-                match next(end) {
-                    Some(j) => end = j,
-                    None => break,
-                }
+                end = next[end] as usize;
             }
             if end == i {
                 return f32::NAN;
