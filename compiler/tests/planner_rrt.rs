@@ -138,7 +138,7 @@ fn auto_hands_the_local_minimum_over_to_rrt() {
     // A* alone with the same budget does not get out of the U.
     let (_, astar) = plan_with(trap(), PlannerChoice::AStar, 0.3, &unguided);
     assert_eq!(astar.diagnostics.first().map(|d| d.code), Some("E0407"));
-    // Guided, A* alone plans around it within that budget, and auto keeps A*'s plan.
+    // Guided, A* plans around it within that budget, and auto keeps A*'s plan.
     let (map, out) = plan(trap(), PlannerChoice::Auto, 0.3);
     assert_reaches_goal("trap auto, guided", &map, &out);
     assert_eq!(out.plan.navigation[0].planner, "A*");

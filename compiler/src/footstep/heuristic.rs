@@ -405,15 +405,10 @@ impl DistanceToGoal {
                 }
             }
             while let Some(i) = queue.pop_front() {
-                let (cx, cy) = ((i % nx) as i64, (i / nx) as i64);
-                for (dx, dy) in [(1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1)] {
-                    let (qx, qy) = (cx + dx, cy + dy);
-                    if qx >= 0 && qy >= 0 && (qx as usize) < nx && (qy as usize) < ny {
-                        let j = qy as usize * nx + qx as usize;
-                        if room[j] > room[i] + 1 {
-                            room[j] = room[i] + 1;
-                            queue.push_back(j);
-                        }
+                for (j, _) in neighbours(i, nx, ny) {
+                    if room[j] > room[i] + 1 {
+                        room[j] = room[i] + 1;
+                        queue.push_back(j);
                     }
                 }
             }
@@ -462,6 +457,16 @@ pub const LOOK_AHEAD: f64 = 0.5;
 pub const GUIDE_BERTH: f64 = 0.3;
 pub const GUIDE_CROWDING: f32 = 8.0;
 
+/// The 8-neighbours of cell `i` of an `nx × ny` grid, and whether each is diagonal.
+fn neighbours(i: usize, nx: usize, ny: usize) -> impl Iterator<Item = (usize, bool)> {
+    let (cx, cy) = ((i % nx) as i64, (i / nx) as i64);
+    [(1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1)].into_iter().filter_map(move |(dx, dy)| {
+        let (qx, qy) = (cx + dx, cy + dy);
+        let inside = qx >= 0 && qy >= 0 && (qx as usize) < nx && (qy as usize) < ny;
+        inside.then_some((qy as usize * nx + qx as usize, dx != 0 && dy != 0))
+    })
+}
+
 /// Distances from the goal cells (distance 0 in `dist`) over the reachable cells, a move
 /// costing its length times the mean of its two cells' `weight` (1000 = no crowding);
 /// `u64::MAX` where `dist` is +∞. Integers: no floating-point ties or rounding.
@@ -480,19 +485,12 @@ fn inflated_distances(dist: &[f32], weight: &[u32], nx: usize) -> Vec<u64> {
         if d > out[i] {
             continue;
         }
-        let (cx, cy) = ((i % nx) as i64, (i / nx) as i64);
-        for (dx, dy, len) in
-            [(1, 0, 10), (-1, 0, 10), (0, 1, 10), (0, -1, 10), (1, 1, 14), (1, -1, 14), (-1, 1, 14), (-1, -1, 14)]
-        {
-            let (qx, qy) = (cx + dx, cy + dy);
-            if qx < 0 || qy < 0 || qx as usize >= nx || qy as usize >= ny {
-                continue;
-            }
-            let j = qy as usize * nx + qx as usize;
+        for (j, diagonal) in neighbours(i, nx, ny) {
             if !dist[j].is_finite() {
                 continue;
             }
             // Sides 10, diagonals 14: the octile metric in integers.
+            let len = if diagonal { 14 } else { 10 };
             let nd = d + len * (weight[i] + weight[j]) as u64;
             if nd < out[j] {
                 out[j] = nd;
@@ -510,15 +508,10 @@ fn descent_bearings(dist: &[u64], nx: usize, ny: usize, moves: usize) -> Vec<f32
     // Each cell's first move, once (every walk of `moves` steps then only follows them).
     let next: Vec<u32> = (0..nx * ny)
         .map(|i| {
-            let (cx, cy) = ((i % nx) as i64, (i / nx) as i64);
             let mut best = (dist[i], i);
-            for (dx, dy) in [(1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1)] {
-                let (qx, qy) = (cx + dx, cy + dy);
-                if qx >= 0 && qy >= 0 && (qx as usize) < nx && (qy as usize) < ny {
-                    let j = qy as usize * nx + qx as usize;
-                    if dist[j] < best.0 {
-                        best = (dist[j], j);
-                    }
+            for (j, _) in neighbours(i, nx, ny) {
+                if dist[j] < best.0 {
+                    best = (dist[j], j);
                 }
             }
             best.1 as u32
