@@ -462,8 +462,9 @@ fn neighbours(i: usize, nx: usize, ny: usize) -> impl Iterator<Item = (usize, bo
     let (cx, cy) = ((i % nx) as i64, (i / nx) as i64);
     [(1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1)].into_iter().filter_map(move |(dx, dy)| {
         let (qx, qy) = (cx + dx, cy + dy);
+        // Lazily: off the grid the index would overflow.
         let inside = qx >= 0 && qy >= 0 && (qx as usize) < nx && (qy as usize) < ny;
-        inside.then_some((qy as usize * nx + qx as usize, dx != 0 && dy != 0))
+        inside.then(|| (qy as usize * nx + qx as usize, dx != 0 && dy != 0))
     })
 }
 
