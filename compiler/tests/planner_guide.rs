@@ -123,13 +123,6 @@ fn astar_alone_finds_a_first_plan_around_corners_in_few_expansions() {
     let params = FootstepParams::default();
     let model = TransitionModel::stdlib("thbip2").unwrap();
     let options = PlanOptions::default();
-    let stance = |p: language::ir::Pose2| {
-        let (s, c) = p.yaw.sin_cos();
-        [language::ir::Foot::Left, language::ir::Foot::Right].map(|foot| {
-            let side = if foot == language::ir::Foot::Left { 0.05 } else { -0.05 };
-            compiler::plan::Foothold { foot, x: p.x - s * side, y: p.y + c * side, z: 0.0, yaw: p.yaw }
-        })
-    };
     // Before the bearings kept a berth: 16.7 k (narrow) and 79.6 k (minimum) expansions.
     for (name, most) in [("narrow", 3_000), ("minimum", 1_000)] {
         let map = GridMap::from_decl(&scenario(name).unwrap(), &|p| std::fs::read(p)).unwrap();
@@ -140,7 +133,7 @@ fn astar_alone_finds_a_first_plan_around_corners_in_few_expansions() {
             &model,
             None,
             &options,
-            stance(START),
+            compiler::footstep::navigate::goal_footholds(&model, START),
             GOAL,
             PlannerChoice::AStar,
             1.0,

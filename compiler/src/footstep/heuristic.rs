@@ -216,32 +216,17 @@ impl DistanceToGoal {
             }
         }
         let step_mm = (cell * 1000.0) as f32;
-        let moves: [(i32, i32, f32); 8] = [
-            (1, 0, 1.0),
-            (-1, 0, 1.0),
-            (0, 1, 1.0),
-            (0, -1, 1.0),
-            (1, 1, std::f32::consts::SQRT_2),
-            (1, -1, std::f32::consts::SQRT_2),
-            (-1, 1, std::f32::consts::SQRT_2),
-            (-1, -1, std::f32::consts::SQRT_2),
-        ];
         while let Some(Reverse((d_mm, i))) = heap.pop() {
             let i = i as usize;
             let d = d_mm as f32 / 1000.0;
             if d > dist[i] + 1e-6 {
                 continue;
             }
-            let (cx, cy) = ((i % nx) as i32, (i / nx) as i32);
-            for (mx, my, w) in moves {
-                let (qx, qy) = (cx + mx, cy + my);
-                if qx < 0 || qy < 0 || qx >= nx as i32 || qy >= ny as i32 {
-                    continue;
-                }
-                let j = qy as usize * nx + qx as usize;
+            for (j, diagonal) in neighbours(i, nx, ny) {
                 if !passable[j] {
                     continue;
                 }
+                let w = if diagonal { std::f32::consts::SQRT_2 } else { 1.0 };
                 let nd_mm = d_mm + (w * step_mm).round() as u32;
                 let nd = nd_mm as f32 / 1000.0;
                 if nd < dist[j] {
