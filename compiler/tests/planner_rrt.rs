@@ -371,3 +371,50 @@ fn creeping_along_a_wall_is_stagnation() {
     assert!(r.goal.is_none());
     assert!(graph.expansions < 2 * window - 1_000, "stagnated after {} expansions", graph.expansions);
 }
+
+/// At a wall's end with a 1 m corridor left to the map's edge (E0407's example) A* stagnates
+/// and hands over. The round it handed over in runs on until A* has a plan of its own, and only
+/// then does the hand-over's plan become the incumbent: A*'s plan wins when it is cheaper, the
+/// hand-over's when it is not.
+#[test]
+fn the_hand_over_round_runs_on_until_a_star_has_its_own_plan() {
+    use compiler::footstep::search::{Goal, Graph, HandOver, Limits, ara_star_with_hand_over};
+    let params = FootstepParams::default();
+    let model = TransitionModel::stdlib("thbip2").unwrap();
+    let options = PlanOptions::default();
+    let decl = map_decl("wall", [5.0, 5.0], 0.01, vec![wall(2.5, 2.0, 0.2, 4.0)]);
+    let map = GridMap::from_decl(&decl, &|p| std::fs::read(p)).unwrap();
+    let terrain = planning_terrain(&map, &params);
+    let heuristic = goal_heuristic(&terrain, &params, &model, &options, GOAL).with_descent();
+    let region = Goal { pose: GOAL, tolerance: options.goal_tolerance, yaw_tolerance: options.goal_yaw_tolerance };
+    let start = goal_footholds(&model, START);
+    let run = |handed_cost: u64| {
+        let mut graph = Graph::new(&terrain, &params, &model, &options, &heuristic, region);
+        graph.guide_heading = true;
+        let roots: Vec<u32> = [(start[1], start[0]), (start[0], start[1])]
+            .iter()
+            .filter_map(|(s, o)| graph.add_root(*s, *o).ok())
+            .collect();
+        let mut calls = 0;
+        let mut hand = |_left: u64| {
+            calls += 1;
+            HandOver { spent: 0, plan_cost: Some(handed_cost) }
+        };
+        let limits = Limits { max_expansions: 100_000, wall: None, stagnation: Some(3_000), first_plan: false };
+        let r = ara_star_with_hand_over(&mut graph, &roots, limits, std::time::Instant::now(), Some(&mut hand));
+        assert_eq!(calls, 1, "A* stagnates at the wall's end and hands over");
+        let own = r.goal.map(|g| graph.nodes[g as usize].g as u64);
+        (own, r.goal_cost as u64, r.epsilon)
+    };
+    // A hand-over plan of 60 k (the RRT's cost 66.6 k at 1 s): A*'s own is cheaper and wins.
+    // Taken as the incumbent at once, it ended A*'s rounds before they reached the goal.
+    let (own, cost, epsilon) = run(60_000);
+    let own = own.expect("A* returns a plan of its own");
+    assert!(own < 60_000 && cost == own, "A*'s plan {own}, the result's cost {cost}");
+    assert!(epsilon.is_finite() && epsilon >= 1.0, "ε {epsilon}");
+    // A hand-over plan cheaper than anything A* finds: it stands, A* returns no goal, and its
+    // bound covers the incumbent.
+    let (own, cost, epsilon) = run(50_000);
+    assert_eq!((own, cost), (None, 50_000));
+    assert!(epsilon.is_finite() && epsilon >= 1.0, "ε {epsilon}");
+}

@@ -3,8 +3,9 @@
 //! `auto` runs A* and hands over to the RRT (a fresh tree from the start stance, the rest of the
 //! budget) when A* stagnates: no state closer to the goal by a fifth of a step's cost for
 //! `stagnation_expansions`, or no plan after twice that many (the window is at most a quarter of
-//! the budget). A* then resumes with what the RRT left, the RRT plan's cost as the incumbent: the
-//! navigate returns the cheaper of the two plans, with A*'s ε bound on it. Every expansion, of A*
+//! the budget). A* then resumes with what the RRT left: the round it handed over in runs on until
+//! A* has a plan of its own, then the RRT plan's cost is the incumbent: the navigate returns the
+//! cheaper of the two plans, with A*'s ε bound on it. Every expansion, of A*
 //! and of the RRT's local searches, counts against the one deterministic budget.
 
 use super::approach::ApproachTable;

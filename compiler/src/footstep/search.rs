@@ -1417,6 +1417,16 @@ pub struct HandOver {
     pub plan_cost: Option<u64>,
 }
 
+/// The hand-over's plan becomes the incumbent: A*'s own goal stays only if it is cheaper.
+fn take_incumbent(handed: &mut Option<u32>, goal_g: &mut u32, best_goal: &mut Option<u32>) {
+    if let Some(c) = handed.take()
+        && c < *goal_g
+    {
+        *goal_g = c;
+        *best_goal = None;
+    }
+}
+
 /// [`ara_star`], but on stagnation (once) it calls `hand_over` with the expansions left and then
 /// resumes: the expansions the hand-over spent leave the budget, and its plan's cost becomes the
 /// incumbent the search must beat. The search then only returns a goal of lower cost
@@ -1461,11 +1471,16 @@ pub fn ara_star_with_hand_over(
             push_open(&mut open, Reverse((key(0, h, eps), h, r)));
         }
     }
+    // The hand-over's plan cost, held back until the round it happened in has a plan of A*'s
+    // own: as the incumbent at once, it would end that round before A* reached the goal (a
+    // wall end: the RRT's 52 steps against A*'s own 43).
+    let mut handed: Option<u32> = None;
     let stop;
     'outer: loop {
         // improve_path with the current ε
         loop {
             let Some(&Reverse((fk, h, id))) = open.peek() else {
+                take_incumbent(&mut handed, &mut goal_g, &mut best_goal);
                 stop = if goal_g != UNREACHED { Stop::Optimal } else { Stop::Exhausted };
                 break 'outer;
             };
@@ -1517,9 +1532,7 @@ pub fn ara_star_with_hand_over(
                 limits.stagnation = None;
                 let r = hand(limits.max_expansions.saturating_sub(graph.expansions));
                 limits.max_expansions = limits.max_expansions.saturating_sub(r.spent);
-                if let Some(c) = r.plan_cost {
-                    goal_g = goal_g.min(c.min(UNREACHED as u64 - 1) as u32);
-                }
+                handed = r.plan_cost.map(|c| c.min(UNREACHED as u64 - 1) as u32);
             }
             if best_goal.is_none() && new_best && graph.near_goal_for_shot(id) {
                 // A new best state near the goal: try to finish greedily (see `goal_shot`).
@@ -1563,6 +1576,7 @@ pub fn ara_star_with_hand_over(
                 }
             }
         }
+        take_incumbent(&mut handed, &mut goal_g, &mut best_goal);
         if !graph.guide_heading {
             completed_eps = eps; // a guided round claims no ε
         }
@@ -1608,6 +1622,7 @@ pub fn ara_star_with_hand_over(
             } // else an entry of a state whose pending edge was blocked
         }
     }
+    take_incumbent(&mut handed, &mut goal_g, &mut best_goal);
     // The bound: goal cost over the smallest g + h still open or inconsistent (h without the
     // guide, if the search ended in its guided round).
     let guided = std::mem::replace(&mut graph.guide_heading, false);
