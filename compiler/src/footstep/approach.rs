@@ -43,6 +43,10 @@ pub struct ApproachTable {
     /// `[heading][iy][ix]` for a right support (the left foot placed next). A left support is
     /// its mirror image (y and headings negated): the model and the goal region are symmetric.
     cost: Vec<u32>,
+    /// The open-floor guide toward the same goal region, built when a search first asks.
+    open_floor: std::sync::OnceLock<OpenFloorGuide>,
+    /// What the open-floor guide is built from.
+    guide_inputs: (TransitionModel, StepCosts),
 }
 
 impl ApproachTable {
@@ -53,17 +57,20 @@ impl ApproachTable {
         let bins = model.heading_bins as usize;
         let bin = model.bin_angle();
         let places = model.placements.len();
-        let mut table = ApproachTable { n, bins, bin, tolerance, yaw_tolerance, cost: vec![u32::MAX; bins * n * n] };
+        let mut table = ApproachTable {
+            n,
+            bins,
+            bin,
+            tolerance,
+            yaw_tolerance,
+            cost: vec![u32::MAX; bins * n * n],
+            open_floor: std::sync::OnceLock::new(),
+            guide_inputs: (model.clone(), costs.clone()),
+        };
         // Offsets of the left foot from a right support at each heading, in the goal frame;
         // the lattice rounds each one (in the frame of the root it grew from) by up to `slack`.
         let slack = model.position * std::f64::consts::FRAC_1_SQRT_2 + 1e-9;
-        let mut offsets = Vec::with_capacity(bins * places);
-        for k in 0..bins {
-            let (s, c) = (k as f64 * bin).sin_cos();
-            for p in &model.placements {
-                offsets.push(((c * p.x - s * p.y, s * p.x + c * p.y), p.yaw_bins));
-            }
-        }
+        let offsets = rotated_offsets(model, places);
         let offset = |k: usize, i: usize| offsets[k * places + i];
         let step_cost = |dk: i32| costs.step + costs.turn * dk.unsigned_abs();
         let lo = |i: usize| -RADIUS + i as f64 * CELL;
@@ -159,11 +166,11 @@ impl ApproachTable {
 
     #[inline]
     fn index(&self, k: usize, ix: usize, iy: usize) -> usize {
-        (k * self.n + iy) * self.n + ix
+        cell_index(self.n, k, ix, iy)
     }
 
     fn unindex(&self, idx: usize) -> (usize, usize, usize) {
-        (idx / (self.n * self.n), idx % self.n, idx / self.n % self.n)
+        cell_unindex(self.n, idx)
     }
 
     /// Whether the table holds for a goal region of these tolerances.
@@ -199,8 +206,17 @@ impl ApproachTable {
         if c == u32::MAX { 0 } else { c }
     }
 
+    /// The open-floor guide toward this table's goal region (built on the first call).
+    pub fn open_floor(&self) -> &OpenFloorGuide {
+        self.open_floor.get_or_init(|| {
+            let (model, costs) = &self.guide_inputs;
+            let near_goal = 2.0 * model.max_reach() + self.tolerance;
+            OpenFloorGuide::new(model, costs, self.tolerance, self.yaw_tolerance, near_goal)
+        })
+    }
+
     pub fn memory_bytes(&self) -> usize {
-        self.cost.len() * 4
+        self.cost.len() * 4 + self.open_floor.get().map_or(0, OpenFloorGuide::memory_bytes)
     }
 }
 
@@ -235,6 +251,238 @@ impl Buckets {
     }
 }
 
+/// The first `places` placements' offsets from a right support at each heading bin (goal
+/// frame), with their heading changes: `[k * places + i]`.
+fn rotated_offsets(model: &TransitionModel, places: usize) -> Vec<((f64, f64), i32)> {
+    let bin = model.bin_angle();
+    let mut offsets = Vec::with_capacity(model.heading_bins as usize * places);
+    for k in 0..model.heading_bins {
+        let (s, c) = (k as f64 * bin).sin_cos();
+        for p in &model.placements[..places] {
+            offsets.push(((c * p.x - s * p.y, s * p.x + c * p.y), p.yaw_bins));
+        }
+    }
+    offsets
+}
+
+/// A `[heading][iy][ix]` table's index of an `n` × `n` grid, and back.
+#[inline]
+fn cell_index(n: usize, k: usize, ix: usize, iy: usize) -> usize {
+    (k * n + iy) * n + ix
+}
+
+fn cell_unindex(n: usize, idx: usize) -> (usize, usize, usize) {
+    (idx / (n * n), idx % n, idx / n % n)
+}
+
 fn gcd(a: u32, b: u32) -> u32 {
     if b == 0 { a } else { gcd(b, a % b) }
+}
+
+/// Half-size of the square the open-floor guide covers around the goal (m).
+pub const GUIDE_RADIUS: f64 = 3.0;
+/// Cell size of the open-floor guide (m).
+pub const GUIDE_CELL: f64 = 0.05;
+
+/// The open-floor guide: the step and turn cost of the model's own dynamic calling on an empty
+/// floor, as a function of the support foot's pose relative to the goal (the goal's frame, as
+/// the approach table). On open floor the search expands T_a alone (forward steps turning one
+/// bin at most) unless the goal is within reach, so a stance facing away from the goal has to
+/// walk an arc to turn round, which neither the distance bound nor the approach table (every
+/// placement everywhere) knows. The table is an estimate, not a bound: each cell stands for its
+/// centre, and next to obstacles or the map's edge the search may expand more placements than
+/// it assumes. A*'s first, guided round orders by it; no bound depends on it.
+#[derive(Clone, Debug)]
+pub struct OpenFloorGuide {
+    n: usize,
+    bins: usize,
+    bin: f64,
+    /// `[heading][iy][ix]` for a right support, as [`ApproachTable`]'s.
+    cost: Vec<u32>,
+    /// Beyond the table: the step cost per metre of T_a's longest stride.
+    per_metre: f64,
+    /// The cost of turning one bin on T_a's steps (a step and its turn).
+    per_bin: u32,
+}
+
+impl OpenFloorGuide {
+    /// The guide for `model` and `costs`, toward the goal region of `tolerance` (m) and
+    /// `yaw_tolerance` (rad); T_d applies within `near_goal` (m) of the goal, as in the search.
+    pub fn new(
+        model: &TransitionModel,
+        costs: &StepCosts,
+        tolerance: f64,
+        yaw_tolerance: f64,
+        near_goal: f64,
+    ) -> OpenFloorGuide {
+        let n = (2.0 * GUIDE_RADIUS / GUIDE_CELL).round() as usize;
+        let bins = model.heading_bins as usize;
+        let bin = model.bin_angle();
+        let places = model.set_end[3];
+        let stride = model.placements[..model.set_end[0]].iter().map(|p| p.x).fold(0.0, f64::max).max(0.01);
+        let per_metre = costs.step as f64 / stride;
+        let per_bin = costs.step + costs.turn;
+        let mut guide = OpenFloorGuide { n, bins, bin, cost: vec![u32::MAX; bins * n * n], per_metre, per_bin };
+        let offsets = rotated_offsets(model, places);
+        let centre = |i: usize| -GUIDE_RADIUS + (i as f64 + 0.5) * GUIDE_CELL;
+        let step_cost = |dk: i32| costs.step + costs.turn * dk.unsigned_abs();
+        let mut queue = Buckets::new(gcd(costs.step, costs.turn).max(1));
+        // The last step: feet together, the stance midpoint in the goal disk, the heading
+        // within the tolerance.
+        for k in 0..bins {
+            if wrap(k as f64 * bin).abs() > yaw_tolerance + 1e-9 {
+                continue;
+            }
+            let ((vx, vy), _) = offsets[k * places + model.together];
+            for iy in 0..n {
+                for ix in 0..n {
+                    let (mx, my) = (centre(ix) + vx / 2.0, centre(iy) + vy / 2.0);
+                    if mx.hypot(my) <= tolerance + GUIDE_CELL / 2.0 {
+                        let idx = guide.index(k, ix, iy);
+                        guide.cost[idx] = costs.step;
+                        queue.push(costs.step, idx as u32);
+                    }
+                }
+            }
+        }
+        // Backward, as the approach table's (a right support also stands for its mirror image),
+        // each cell reached from the cell holding its centre moved back by the placement: a
+        // whole number of cells per heading and placement.
+        let back = |v: f64| (0.5 - v / GUIDE_CELL).floor() as i64;
+        let shifts: Vec<(i64, i64)> = offsets.iter().map(|&((vx, vy), _)| (back(vx), back(vy))).collect();
+        let t_a = model.set_end[0];
+        // Only a support within `near_goal` expands past T_a, and it lies within reach.
+        let within = |ix: usize, iy: usize, r: f64| centre(ix).powi(2) + centre(iy).powi(2) <= r * r;
+        let wide = near_goal + model.max_reach();
+        let ni = n as i64;
+        while let Some((c, idx)) = queue.pop() {
+            let idx = idx as usize;
+            if c > guide.cost[idx] {
+                continue;
+            }
+            let (kb, bx, by) = guide.unindex(idx);
+            let (k_mirror, my) = ((bins - kb) % bins, n - 1 - by);
+            let sets = if within(bx, my, wide) { places } else { t_a };
+            for i in 0..sets {
+                let dk = offsets[i].1;
+                let k = (k_mirror as i32 - dk).rem_euclid(bins as i32) as usize;
+                let (sx, sy) = shifts[k * places + i];
+                let (ax, ay) = (bx as i64 + sx, my as i64 + sy);
+                if ax < 0 || ay < 0 || ax >= ni || ay >= ni {
+                    continue;
+                }
+                let (ax, ay) = (ax as usize, ay as usize);
+                if i >= t_a && !within(ax, ay, near_goal) {
+                    continue; // open floor far from the goal: T_a alone
+                }
+                let a = guide.index(k, ax, ay);
+                let nc = c.saturating_add(step_cost(dk));
+                if nc < guide.cost[a] {
+                    guide.cost[a] = nc;
+                    queue.push(nc, a as u32);
+                }
+            }
+        }
+        guide
+    }
+
+    #[inline]
+    fn index(&self, k: usize, ix: usize, iy: usize) -> usize {
+        cell_index(self.n, k, ix, iy)
+    }
+
+    fn unindex(&self, idx: usize) -> (usize, usize, usize) {
+        cell_unindex(self.n, idx)
+    }
+
+    /// The estimate for a support ankle at `(x, y)` with heading `yaw` (world, rounded to the
+    /// goal's bins), the next step placing the left foot when `placing_left`, toward `goal` =
+    /// (x, y, yaw, sin yaw, cos yaw). Beyond the table, the value at the nearest point of its
+    /// edge plus the straight way there at T_a's stride (no ridge at the edge to hold a
+    /// weighted search back).
+    #[inline]
+    pub fn estimate(
+        &self,
+        x: f64,
+        y: f64,
+        yaw: f64,
+        placing_left: bool,
+        goal: (f64, f64, f64, f64, f64),
+    ) -> Option<u32> {
+        let (gx, gy, gyaw, gs, gc) = goal;
+        let k = (((yaw - gyaw) / self.bin).round() as i64).rem_euclid(self.bins as i64) as usize;
+        let (dx, dy) = (x - gx, y - gy);
+        let (lx, ly) = (gc * dx + gs * dy, -gs * dx + gc * dy);
+        let edge = GUIDE_RADIUS - GUIDE_CELL / 2.0;
+        let (cx, cy) = (lx.clamp(-edge, edge), ly.clamp(-edge, edge));
+        let beyond = (lx - cx).hypot(ly - cy) * self.per_metre;
+        let (fx, fy) = ((cx + GUIDE_RADIUS) / GUIDE_CELL, (cy + GUIDE_RADIUS) / GUIDE_CELL);
+        let (ix, iy) = ((fx as usize).min(self.n - 1), (fy as usize).min(self.n - 1));
+        let (k, iy) = if placing_left { (k, iy) } else { ((self.bins - k) % self.bins, self.n - 1 - iy) };
+        let mut c = self.cost[self.index(k, ix, iy)];
+        if c == u32::MAX {
+            // Turning round from here leaves the table: the best heading's value, and a T_a
+            // step per bin to turn to it.
+            c = (0..self.bins)
+                .map(|j| {
+                    let turn = (j + self.bins - k) % self.bins;
+                    let bins = turn.min(self.bins - turn) as u32;
+                    self.cost[self.index(j, ix, iy)].saturating_add(bins * self.per_bin)
+                })
+                .min()?;
+        }
+        (c != u32::MAX).then(|| (c as f64 + beyond).min(u32::MAX as f64 - 1.0) as u32)
+    }
+
+    /// The step cost per metre of T_a's longest stride (what a detour round obstacles adds).
+    pub fn per_metre(&self) -> f64 {
+        self.per_metre
+    }
+
+    pub fn memory_bytes(&self) -> usize {
+        self.cost.len() * 4
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn guide() -> OpenFloorGuide {
+        let model = TransitionModel::stdlib("thbip2").unwrap();
+        let o = PlanOptions::default();
+        OpenFloorGuide::new(
+            &model,
+            &o.costs,
+            o.goal_tolerance,
+            o.goal_yaw_tolerance,
+            2.0 * model.max_reach() + o.goal_tolerance,
+        )
+    }
+
+    const GOAL: (f64, f64, f64, f64, f64) = (0.0, 0.0, 0.0, 0.0, 1.0);
+
+    #[test]
+    fn straight_at_the_goal_it_counts_t_a_strides() {
+        // 1.92 m behind the goal, facing it: twelve 0.16 m steps and the feet-together step.
+        let g = guide();
+        assert_eq!(g.estimate(-1.92, -0.05, 0.0, true, GOAL), Some(13 * 1000));
+        // The mirror image (a left support) costs the same.
+        assert_eq!(g.estimate(-1.92, 0.05, 0.0, false, GOAL), Some(13 * 1000));
+    }
+
+    #[test]
+    fn turning_round_on_open_floor_takes_an_arc_each_way() {
+        // 1 m in front of the goal with its heading (the goal behind): T_a turns one bin per
+        // step, so turning round to walk back and round again takes 30-odd steps, where the
+        // distance alone needs 7.
+        let g = guide();
+        let away = g.estimate(1.0, -0.05, 0.0, true, GOAL).unwrap();
+        assert!(away >= 30 * 1000, "{away}");
+        let facing = g.estimate(1.0, -0.05, std::f64::consts::PI, true, GOAL).unwrap();
+        assert!(facing < away / 2, "facing the goal {facing}, away {away}");
+        // Beyond the table the straight way on adds T_a strides.
+        let far = g.estimate(-3.5, -0.05, 0.0, true, GOAL).unwrap();
+        assert!(far > g.estimate(-2.5, -0.05, 0.0, true, GOAL).unwrap() + 5 * 1000, "{far}");
+    }
 }

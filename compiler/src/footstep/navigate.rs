@@ -196,6 +196,7 @@ pub fn navigate(
         }
     } else {
         graph.guide_heading = guide;
+        graph.open_floor_after = guide.then_some(options.stagnation_expansions.min(max_expansions / 4).max(1));
         let limits = Limits { max_expansions, wall, stagnation, first_plan: false };
         // auto: on stagnation (a local minimum or a narrow passage) the RRT plans from the start
         // stance with the rest of the budget, then A* resumes with what the RRT left, its plan's

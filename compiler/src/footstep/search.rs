@@ -454,6 +454,10 @@ pub struct Graph<'a> {
     max_swing: f64,
     /// The model's largest heading change per step (rad), for the heading guide.
     turn_per_step: f64,
+    /// Switch the guided round to the open-floor guide after this many expansions without
+    /// progress while its best state stands in a clear area ([`ara_star_with_hand_over`]).
+    pub open_floor_after: Option<u64>,
+    open_floor_on: bool,
     /// The free-space approach bound, when it holds for this goal region, and whether the
     /// heuristic uses it now (from ARA*'s second round on, see [`ara_star_with_hand_over`]).
     approach: Option<&'a ApproachTable>,
@@ -634,6 +638,8 @@ impl<'a> Graph<'a> {
             rejects: RejectStats::default(),
             max_swing: model.max_swing(),
             turn_per_step: model.max_turn_bins().max(1) as f64 * model.bin_angle(),
+            open_floor_after: None,
+            open_floor_on: false,
             approach: None,
             approach_on: false,
             goal_frame: goal_frame(goal),
@@ -680,6 +686,8 @@ impl<'a> Graph<'a> {
             rejects: RejectStats::default(),
             max_swing: self.max_swing,
             turn_per_step: self.turn_per_step,
+            open_floor_after: None,
+            open_floor_on: false,
             approach: self.approach.filter(|t| t.fits(goal.tolerance, goal.yaw_tolerance)),
             approach_on: false,
             goal_frame: goal_frame(goal),
@@ -876,8 +884,16 @@ impl<'a> Graph<'a> {
             steps_turns =
                 steps_turns.max(t.lower_bound(f.x, f.y, f.yaw, f.foot == Foot::Right, self.goal_frame) as u64);
         }
-        let guide = if self.guide_heading { self.heading_guide(f, dg.min(df)) } else { 0 };
-        (steps_turns + dist_mm + guide).min(UNREACHED as u64 - 1) as u32
+        if self.guide_heading {
+            steps_turns += self.heading_guide(f, dg.min(df));
+            if self.open_floor_on
+                && let Some(t) = self.approach
+                && let Some(e) = t.open_floor().estimate(f.x, f.y, f.yaw, f.foot == Foot::Right, self.goal_frame)
+            {
+                steps_turns = steps_turns.max(e as u64);
+            }
+        }
+        (steps_turns + dist_mm).min(UNREACHED as u64 - 1) as u32
     }
 
     /// The steps a sole at `f` needs to turn down the descent of the geodesic distance, at the
@@ -943,6 +959,12 @@ impl<'a> Graph<'a> {
         self.expand(id, out, false);
     }
 
+    /// Whether the support `f`'s reachable area is clear: no hazard within reach plus a sole
+    /// (the dynamic calling then expands T_a alone, see [`escalate`]).
+    fn in_clear_area(&self, f: &Foothold) -> bool {
+        self.terrain.clearance(f.x, f.y) >= self.reach + self.sole_radius + self.params.clearance
+    }
+
     fn expand(&mut self, id: u32, out: &mut Vec<Edge>, improving_only: bool) {
         out.clear();
         self.expansions += 1;
@@ -956,7 +978,7 @@ impl<'a> Graph<'a> {
         let other = self.other_foot(id);
         let reach = self.reach;
         let near_goal = dist(hold.x - self.goal.pose.x, hold.y - self.goal.pose.y) <= 2.0 * reach + self.goal.tolerance;
-        let clear_area = self.terrain.clearance(hold.x, hold.y) >= reach + self.sole_radius + self.params.clearance;
+        let clear_area = self.in_clear_area(&hold);
         let placing_left = !foot.left();
         let side = if placing_left { 0 } else { 1 };
         let e = Expansion {
@@ -1417,6 +1439,23 @@ pub struct HandOver {
     pub plan_cost: Option<u64>,
 }
 
+/// Re-keys OPEN after the heuristic changed within a round: each open state once, with its h now.
+fn rekey_open(graph: &Graph, open: &mut BinaryHeap<Reverse<(u32, u32, u32)>>, eps: f64) {
+    let mut ids: Vec<u32> = open.drain().map(|Reverse((_, _, id))| id).collect();
+    ids.sort_unstable();
+    ids.dedup();
+    for id in ids {
+        let n = &graph.nodes[id as usize];
+        if n.closed() || n.g == UNREACHED {
+            continue;
+        }
+        let h = graph.h_of(id);
+        if h != UNREACHED {
+            push_open(open, Reverse((f_key(n.g, h, eps), h, id)));
+        }
+    }
+}
+
 /// The hand-over's plan becomes the incumbent: A*'s own goal stays only if it is cheaper.
 fn take_incumbent(handed: &mut Option<u32>, goal_g: &mut u32, best_goal: &mut Option<u32>) {
     if let Some(c) = handed.take()
@@ -1448,6 +1487,8 @@ pub fn ara_star_with_hand_over(
     let mut closest = roots.first().copied().unwrap_or(0);
     let mut closest_h = UNREACHED;
     let mut last_progress = graph.expansions;
+    // Where the window for "no plan yet" starts (moved on by the open-floor switch).
+    let mut stall_start = graph.expansions;
     let mut progress_h = UNREACHED;
     // Progress for the stagnation window: a state closer by a fifth of a step's cost. Creeping
     // along a wall a few millimetres at a time is not (any closer state counted before: auto
@@ -1519,11 +1560,30 @@ pub fn ara_star_with_hand_over(
                 progress_h = h;
                 last_progress = graph.expansions;
             }
+            // Stalled in the guided round with the best state on open floor: the stance has to
+            // turn round, which only forward T_a steps do there, and neither the distance
+            // bound nor the descent guide knows it (a goal 1 m behind the start took A* more
+            // than 100 k expansions). From here the round orders by the open-floor guide too.
+            if let Some(window) = graph.open_floor_after
+                && graph.guide_heading
+                && !graph.open_floor_on
+                && graph.approach.is_some()
+                && best_goal.is_none()
+                && (graph.expansions - last_progress > window || graph.expansions - stall_start > 2 * window)
+                && graph.in_clear_area(&graph.hold(closest))
+            {
+                graph.open_floor_on = true;
+                rekey_open(graph, &mut open, eps);
+                closest_h = graph.h_of(closest);
+                progress_h = UNREACHED;
+                last_progress = graph.expansions;
+                stall_start = graph.expansions;
+            }
             // Stagnation: no better state for a window, or no plan after two windows' worth of
             // slow progress (a narrow passage draws A* along the wall for a long time).
             if let Some(window) = limits.stagnation
                 && best_goal.is_none()
-                && (graph.expansions - last_progress > window || graph.expansions > 2 * window)
+                && (graph.expansions - last_progress > window || graph.expansions - stall_start > 2 * window)
             {
                 let Some(hand) = hand_over.as_mut() else {
                     stop = Stop::Stagnated;
@@ -1611,6 +1671,7 @@ pub fn ara_star_with_hand_over(
         if switch {
             graph.approach_on = graph.approach.is_some();
             graph.guide_heading = false;
+            graph.open_floor_on = false;
             for e in ids.iter_mut() {
                 e.1 = graph.h_of(e.0);
             }
@@ -1626,6 +1687,7 @@ pub fn ara_star_with_hand_over(
     // The bound: goal cost over the smallest g + h still open or inconsistent (h without the
     // guide, if the search ended in its guided round).
     let guided = std::mem::replace(&mut graph.guide_heading, false);
+    graph.open_floor_on = false;
     let epsilon = match (goal_g != UNREACHED, stop) {
         (false, _) => f64::INFINITY,
         (true, Stop::Optimal) if optimal_at.is_some() || open.is_empty() => 1.0,
