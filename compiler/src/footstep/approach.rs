@@ -434,11 +434,6 @@ impl OpenFloorGuide {
         (c != u32::MAX).then(|| (c as f64 + beyond).min(u32::MAX as f64 - 1.0) as u32)
     }
 
-    /// The step cost per metre of T_a's longest stride (what a detour round obstacles adds).
-    pub fn per_metre(&self) -> f64 {
-        self.per_metre
-    }
-
     pub fn memory_bytes(&self) -> usize {
         self.cost.len() * 4
     }
