@@ -1467,10 +1467,13 @@ fn take_incumbent(handed: &mut Option<u32>, goal_g: &mut u32, best_goal: &mut Op
 }
 
 /// [`ara_star`], but on stagnation (once) it calls `hand_over` with the expansions left and then
-/// resumes: the expansions the hand-over spent leave the budget, and its plan's cost becomes the
+/// resumes: the expansions the hand-over spent leave the budget, the round it happened in runs
+/// on until A* has a plan of its own, and from then on the hand-over plan's cost is the
 /// incumbent the search must beat. The search then only returns a goal of lower cost
 /// (`SearchResult::goal` stays `None` if it finds none) and its ε bound (`goal_cost`, `epsilon`)
 /// holds for the incumbent too, since every state's g + h is a lower bound on any plan.
+/// A guided round that stalls with its best state on open floor first takes up the open-floor
+/// guide ([`Graph::open_floor_after`]) and waits another window before it hands over.
 pub fn ara_star_with_hand_over(
     graph: &mut Graph,
     roots: &[u32],
