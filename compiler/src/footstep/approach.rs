@@ -45,8 +45,6 @@ pub struct ApproachTable {
     cost: Vec<u32>,
     /// The open-floor guide toward the same goal region, built when a search first asks.
     open_floor: std::sync::OnceLock<OpenFloorGuide>,
-    /// What the open-floor guide is built from.
-    guide_inputs: (TransitionModel, StepCosts),
 }
 
 impl ApproachTable {
@@ -65,7 +63,6 @@ impl ApproachTable {
             yaw_tolerance,
             cost: vec![u32::MAX; bins * n * n],
             open_floor: std::sync::OnceLock::new(),
-            guide_inputs: (model.clone(), costs.clone()),
         };
         // Offsets of the left foot from a right support at each heading, in the goal frame;
         // the lattice rounds each one (in the frame of the root it grew from) by up to `slack`.
@@ -183,33 +180,24 @@ impl ApproachTable {
     /// 0 where the table knows nothing (outside it, or a heading off the goal's bins).
     #[inline]
     pub fn lower_bound(&self, x: f64, y: f64, yaw: f64, placing_left: bool, goal: (f64, f64, f64, f64, f64)) -> u32 {
-        let (gx, gy, gyaw, gs, gc) = goal;
-        let rel = (yaw - gyaw) / self.bin;
+        let (rel, lx, ly) = in_goal_frame(x, y, yaw, goal, self.bin);
         let k = rel.round();
         if (rel - k).abs() > 1e-6 {
             return 0;
         }
-        let (dx, dy) = (x - gx, y - gy);
-        let (lx, ly) = (gc * dx + gs * dy, -gs * dx + gc * dy);
         let (fx, fy) = ((lx + RADIUS) / CELL, (ly + RADIUS) / CELL);
         if !(fx >= 0.0 && fy >= 0.0 && fx < self.n as f64 && fy < self.n as f64) {
             return 0;
         }
-        let k = (k as i64).rem_euclid(self.bins as i64) as usize;
-        let (ix, iy) = (fx as usize, fy as usize);
-        let idx = if placing_left {
-            self.index(k, ix, iy)
-        } else {
-            self.index((self.bins - k) % self.bins, ix, self.n - 1 - iy)
-        };
-        let c = self.cost[idx];
+        let (k, iy) = right_support(self.bins, self.n, k, fy as usize, placing_left);
+        let c = self.cost[self.index(k, fx as usize, iy)];
         if c == u32::MAX { 0 } else { c }
     }
 
-    /// The open-floor guide toward this table's goal region (built on the first call).
-    pub fn open_floor(&self) -> &OpenFloorGuide {
+    /// The open-floor guide toward this table's goal region, for the model and costs the table
+    /// was built from (built on the first call).
+    pub fn open_floor(&self, model: &TransitionModel, costs: &StepCosts) -> &OpenFloorGuide {
         self.open_floor.get_or_init(|| {
-            let (model, costs) = &self.guide_inputs;
             let near_goal = 2.0 * model.max_reach() + self.tolerance;
             OpenFloorGuide::new(model, costs, self.tolerance, self.yaw_tolerance, near_goal)
         })
@@ -263,6 +251,24 @@ fn rotated_offsets(model: &TransitionModel, places: usize) -> Vec<((f64, f64), i
         }
     }
     offsets
+}
+
+/// A pose in the frame of `goal` = (x, y, yaw, sin yaw, cos yaw): its heading relative to the
+/// goal's in bins of `bin` (not rounded) and its position.
+#[inline]
+fn in_goal_frame(x: f64, y: f64, yaw: f64, goal: (f64, f64, f64, f64, f64), bin: f64) -> (f64, f64, f64) {
+    let (gx, gy, gyaw, gs, gc) = goal;
+    let (dx, dy) = (x - gx, y - gy);
+    ((yaw - gyaw) / bin, gc * dx + gs * dy, -gs * dx + gc * dy)
+}
+
+/// The heading bin and row of the right support that stands for a support at heading bin `k`
+/// (a whole number) and row `iy` of an `n`-row table: itself when it places the left foot, else
+/// its mirror image (y and heading negated).
+#[inline]
+fn right_support(bins: usize, n: usize, k: f64, iy: usize, placing_left: bool) -> (usize, usize) {
+    let k = (k as i64).rem_euclid(bins as i64) as usize;
+    if placing_left { (k, iy) } else { ((bins - k) % bins, n - 1 - iy) }
 }
 
 /// A `[heading][iy][ix]` table's index of an `n` × `n` grid, and back.
@@ -409,16 +415,13 @@ impl OpenFloorGuide {
         placing_left: bool,
         goal: (f64, f64, f64, f64, f64),
     ) -> Option<u32> {
-        let (gx, gy, gyaw, gs, gc) = goal;
-        let k = (((yaw - gyaw) / self.bin).round() as i64).rem_euclid(self.bins as i64) as usize;
-        let (dx, dy) = (x - gx, y - gy);
-        let (lx, ly) = (gc * dx + gs * dy, -gs * dx + gc * dy);
+        let (rel, lx, ly) = in_goal_frame(x, y, yaw, goal, self.bin);
         let edge = GUIDE_RADIUS - GUIDE_CELL / 2.0;
         let (cx, cy) = (lx.clamp(-edge, edge), ly.clamp(-edge, edge));
         let beyond = (lx - cx).hypot(ly - cy) * self.per_metre;
         let (fx, fy) = ((cx + GUIDE_RADIUS) / GUIDE_CELL, (cy + GUIDE_RADIUS) / GUIDE_CELL);
-        let (ix, iy) = ((fx as usize).min(self.n - 1), (fy as usize).min(self.n - 1));
-        let (k, iy) = if placing_left { (k, iy) } else { ((self.bins - k) % self.bins, self.n - 1 - iy) };
+        let ix = (fx as usize).min(self.n - 1);
+        let (k, iy) = right_support(self.bins, self.n, rel.round(), (fy as usize).min(self.n - 1), placing_left);
         let mut c = self.cost[self.index(k, ix, iy)];
         if c == u32::MAX {
             // Turning round from here leaves the table: the best heading's value, and a T_a

@@ -888,7 +888,13 @@ impl<'a> Graph<'a> {
             steps_turns += self.heading_guide(f, dg.min(df));
             if self.open_floor_on
                 && let Some(t) = self.approach
-                && let Some(e) = t.open_floor().estimate(f.x, f.y, f.yaw, f.foot == Foot::Right, self.goal_frame)
+                && let Some(e) = t.open_floor(self.model, &self.options.costs).estimate(
+                    f.x,
+                    f.y,
+                    f.yaw,
+                    f.foot == Foot::Right,
+                    self.goal_frame,
+                )
             {
                 steps_turns = steps_turns.max(e as u64);
             }
@@ -1439,21 +1445,34 @@ pub struct HandOver {
     pub plan_cost: Option<u64>,
 }
 
-/// Re-keys OPEN after the heuristic changed within a round: each open state once, with its h now.
-fn rekey_open(graph: &Graph, open: &mut BinaryHeap<Reverse<(u32, u32, u32)>>, eps: f64) {
-    let mut ids: Vec<u32> = open.drain().map(|Reverse((_, _, id))| id).collect();
-    ids.sort_unstable();
-    ids.dedup();
-    for id in ids {
+/// Pushes the states `entries` (node, h) into OPEN keyed for `eps`, each once, with h recomputed
+/// when `fresh_h` (the heuristic changed); closed states (stale entries) and states whose
+/// pending edge was blocked are left out.
+fn refill_open(
+    graph: &Graph,
+    open: &mut BinaryHeap<Reverse<(u32, u32, u32)>>,
+    mut entries: Vec<(u32, u32)>,
+    eps: f64,
+    fresh_h: bool,
+) {
+    entries.sort_unstable();
+    entries.dedup_by_key(|e| e.0);
+    for (id, h) in entries {
         let n = &graph.nodes[id as usize];
         if n.closed() || n.g == UNREACHED {
             continue;
         }
-        let h = graph.h_of(id);
+        let h = if fresh_h { graph.h_of(id) } else { h };
         if h != UNREACHED {
             push_open(open, Reverse((f_key(n.g, h, eps), h, id)));
         }
     }
+}
+
+/// Whether a search without a plan has stalled: no progress for `window` expansions, or no plan
+/// after two windows since `stall_start`.
+fn stalled(expansions: u64, last_progress: u64, stall_start: u64, window: u64) -> bool {
+    expansions - last_progress > window || expansions - stall_start > 2 * window
 }
 
 /// The hand-over's plan becomes the incumbent: A*'s own goal stays only if it is cheaper.
@@ -1572,11 +1591,12 @@ pub fn ara_star_with_hand_over(
                 && !graph.open_floor_on
                 && graph.approach.is_some()
                 && best_goal.is_none()
-                && (graph.expansions - last_progress > window || graph.expansions - stall_start > 2 * window)
+                && stalled(graph.expansions, last_progress, stall_start, window)
                 && graph.in_clear_area(&graph.hold(closest))
             {
                 graph.open_floor_on = true;
-                rekey_open(graph, &mut open, eps);
+                let entries = open.drain().map(|Reverse((_, h, id))| (id, h)).collect();
+                refill_open(graph, &mut open, entries, eps, true);
                 closest_h = graph.h_of(closest);
                 progress_h = UNREACHED;
                 last_progress = graph.expansions;
@@ -1586,7 +1606,7 @@ pub fn ara_star_with_hand_over(
             // slow progress (a narrow passage draws A* along the wall for a long time).
             if let Some(window) = limits.stagnation
                 && best_goal.is_none()
-                && (graph.expansions - last_progress > window || graph.expansions - stall_start > 2 * window)
+                && stalled(graph.expansions, last_progress, stall_start, window)
             {
                 let Some(hand) = hand_over.as_mut() else {
                     stop = Stop::Stagnated;
@@ -1661,10 +1681,8 @@ pub fn ara_star_with_hand_over(
         for i in 0..graph.nodes.len() {
             graph.nodes[i].set_closed(false);
         }
-        let mut ids: Vec<(u32, u32)> = open.drain().map(|Reverse((_, h, id))| (id, h)).collect();
-        ids.append(&mut incons);
-        ids.sort_unstable();
-        ids.dedup_by_key(|e| e.0);
+        let mut entries: Vec<(u32, u32)> = open.drain().map(|Reverse((_, h, id))| (id, h)).collect();
+        entries.append(&mut incons);
         // The approach table joins the heuristic once there is a plan to improve: its sharp
         // rise at the table's edge draws a strongly weighted first search along that edge
         // (a local minimum of its own), while the later, less weighted rounds gain from it.
@@ -1675,16 +1693,8 @@ pub fn ara_star_with_hand_over(
             graph.approach_on = graph.approach.is_some();
             graph.guide_heading = false;
             graph.open_floor_on = false;
-            for e in ids.iter_mut() {
-                e.1 = graph.h_of(e.0);
-            }
         }
-        for (id, h) in ids {
-            let n = &graph.nodes[id as usize];
-            if n.g != UNREACHED {
-                push_open(&mut open, Reverse((key(n.g, h, eps), h, id)));
-            } // else an entry of a state whose pending edge was blocked
-        }
+        refill_open(graph, &mut open, entries, eps, switch);
     }
     take_incumbent(&mut handed, &mut goal_g, &mut best_goal);
     // The bound: goal cost over the smallest g + h still open or inconsistent (h without the
