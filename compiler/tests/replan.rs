@@ -63,12 +63,32 @@ fn a_lattice_rounded_step_up_stairs_is_planned_again_and_the_result_is_determini
     assert!(a.bundle.to_bytes() == b.bundle.to_bytes(), "planning again is not deterministic");
 }
 
+/// The platform mission of the next test with a 6 cm foot lift: every rising leg stepping up
+/// 5 cm folds until a level sole would need more dorsiflexion than the ankle has (E0501 on every
+/// plan before the swing soles leaned toe-down); now it walks, the ankles inside their limits.
 #[test]
-fn a_navigate_the_gait_cannot_walk_whatever_the_plan_keeps_its_diagnostic() {
-    // A 6 cm foot lift folds every rising leg stepping up 5 cm: no plan onto the platform walks.
+fn a_high_foot_lift_onto_a_platform_walks_with_its_swing_soles_leaned() {
     let (db, program) = program(
         "resolution 1 cm {\n  platform at (2.00 m, 1.50 m) size (1.00 m, 1.00 m) height 5 cm\n}",
         "mission m on arena start (0.80 m, 1.50 m) facing 0 deg {\n  set foot_lift 6 cm\n  navigate to (2.00 m, 1.50 m) facing 0 deg planner astar deadline 50 ms\n}",
+    );
+    let c = compile(&db, &program.missions[0], &CompileOptions::default())
+        .unwrap_or_else(|d| panic!("{:#?}", d.iter().map(|d| &d.message).collect::<Vec<_>>()));
+    let model = compiler::robot::Model::thbip2().unwrap();
+    for name in ["l_ankle_pitch", "r_ankle_pitch"] {
+        let j = model.joint_index(name).expect("joint");
+        let lo = c.motion.q.iter().map(|q| q[j]).fold(f64::INFINITY, f64::min);
+        assert!(lo >= model.joints[j].lower, "{name} down to {lo}");
+    }
+}
+
+#[test]
+fn a_navigate_the_gait_cannot_walk_whatever_the_plan_keeps_its_diagnostic() {
+    // A 12 cm foot lift folds every rising leg stepping up 5 cm further than a leaned sole can
+    // take (on the flat it walks): no plan onto the platform walks.
+    let (db, program) = program(
+        "resolution 1 cm {\n  platform at (2.00 m, 1.50 m) size (1.00 m, 1.00 m) height 5 cm\n}",
+        "mission m on arena start (0.80 m, 1.50 m) facing 0 deg {\n  set foot_lift 12 cm\n  navigate to (2.00 m, 1.50 m) facing 0 deg planner astar deadline 50 ms\n}",
     );
     let errors = compile(&db, &program.missions[0], &CompileOptions::default()).expect_err("a plan walked");
     let e = errors.iter().find(|d| d.code == "E0501").unwrap_or_else(|| panic!("{errors:#?}"));

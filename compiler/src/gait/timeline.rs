@@ -304,6 +304,8 @@ pub struct SwingRecord {
     /// Planned lowest sole point at the top of the swing (world z, m).
     pub apex_sole_z: f64,
     pub kick: bool,
+    /// The gait's sole mode for this swing (level soles stay level in the air too).
+    pub sole_mode: SoleMode,
 }
 
 /// Problems found while laying out the phases.
@@ -793,6 +795,7 @@ pub fn build(plan: &MotionPlan, gaits: &[&Gait], sole: &SoleGeometry, dt: f64) -
                     obstacle_height: *obstacle_height,
                     apex_sole_z: apex_sole - corner_drop,
                     kick: false,
+                    sole_mode: g.sole_mode,
                 });
                 footsteps[resting[si]].t_liftoff = t_lift;
                 footsteps.push(FootstepTiming {
@@ -935,6 +938,7 @@ pub fn build(plan: &MotionPlan, gaits: &[&Gait], sole: &SoleGeometry, dt: f64) -
                     obstacle_height: home.z,
                     apex_sole_z: home.z + KICK_LIFT_HEIGHT,
                     kick: true,
+                    sole_mode: g.sole_mode,
                 });
                 footsteps[resting[ki]].t_liftoff = bounds[1];
                 footsteps.push(FootstepTiming {

@@ -14,9 +14,10 @@
 
 use super::preview::{AxisTrajectory, PreviewGains, track};
 use super::spline::Pva;
-use super::timeline::{FootState, Timeline, unwrap_near};
+use super::timeline::{Contact, FootState, Timeline, unwrap_near};
 use crate::robot::dynamics::{ContactError, SupportDynamics};
 use crate::robot::{self, Acceleration, Config, Data, Foot, Model, NQ, Velocity};
+use language::ir::SoleMode;
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 
 /// Stop iterating when the multibody ZMP is within this of the reference everywhere (m).
@@ -213,7 +214,7 @@ pub fn generate(model: &Model, tl: &Timeline, options: &WholeBodyOptions) -> Res
     let threads = worker_threads(options.threads);
     track_both(&gains, [&rx, &ry], [&mut cx, &mut cy], threads);
 
-    let feet: Vec<[FootState; 2]> = par_collect(n, threads, &|k| tl.feet(tl.time(k)));
+    let mut feet: Vec<[FootState; 2]> = par_collect(n, threads, &|k| tl.feet(tl.time(k)));
     let mut m = Motion {
         dt,
         base: vec![Isometry3::identity(); n],
@@ -247,18 +248,27 @@ pub fn generate(model: &Model, tl: &Timeline, options: &WholeBodyOptions) -> Res
     }
     // Walking crouch: lower the pelvis where, and only as far as, the legs need it.
     let mut crouch: Vec<Pva> = Vec::with_capacity(n);
+    let planned: Vec<[f64; 2]> = (0..n)
+        .map(|k| {
+            let off = UnitQuaternion::from_euler_angles(0.0, 0.0, yaw[k]) * com_offset;
+            [cx.pos[k] - off.x, cy.pos[k] - off.y]
+        })
+        .collect();
     {
-        let planned: Vec<[f64; 2]> = (0..n)
-            .map(|k| {
-                let off = UnitQuaternion::from_euler_angles(0.0, 0.0, yaw[k]) * com_offset;
-                [cx.pos[k] - off.x, cy.pos[k] - off.y]
-            })
-            .collect();
         let nominal: Vec<f64> = ground.iter().map(|g| pelvis0.z + g.p).collect();
         let mut needed = Vec::with_capacity(n);
         crouch_needed(model, &feet, &planned, &yaw, &nominal, &mut needed);
         Timeline::sample_scalar(&crouch_knots(tl, &needed), dt, n, &mut crouch);
     }
+    // The pelvis of the plan, before the multibody correction moves it by millimetres.
+    let planned_pelvis = |k: usize| {
+        let base = Isometry3::from_parts(
+            Translation3::new(planned[k][0], planned[k][1], pelvis0.z + ground[k].p - crouch[k].p),
+            UnitQuaternion::from_euler_angles(0.0, 0.0, yaw[k]),
+        );
+        robot::Frame::of(&base)
+    };
+    lean_swing_soles(model, tl, &mut feet, &planned_pelvis);
     // Correction added to the CoM plan (m), per axis.
     let mut corr_x = vec![0.0; n];
     let mut corr_y = vec![0.0; n];
@@ -449,6 +459,76 @@ pub fn generate(model: &Model, tl: &Timeline, options: &WholeBodyOptions) -> Res
     }
     m.feet = feet;
     Ok(m)
+}
+
+/// Margin (rad) a leaned swing sole keeps from the ankle's dorsiflexion limit: the multibody
+/// correction still moves the pelvis by millimetres, and the ankle's roll couples a little.
+const ANKLE_FOLD_MARGIN: f64 = 0.05;
+/// Largest extra toe-down pitch (rad) a swing sole takes; a leg that needs more is left to the
+/// IK's diagnostic.
+const MAX_SWING_LEAN: f64 = 0.6;
+/// How close (rad) to [`ANKLE_FOLD_MARGIN`] the ankle of a swing, sampled every
+/// [`LEAN_SCREEN_STRIDE`]-th sample, must come before every sample of it is measured (it moves
+/// by ~0.005 rad per sample in a fold).
+const LEAN_SCREEN: f64 = 0.15;
+const LEAN_SCREEN_STRIDE: usize = 8;
+
+/// Pitches each swing sole further toe-down, by a smooth bump over its flight, wherever the leg
+/// would otherwise bend its ankle past dorsiflexion with the pelvis at `pelvis(k)` (world
+/// frame, per sample): a trailing foot lifted high behind the hip, over a stair edge beside it
+/// or onto a step, folds the knee until the shank lies nearly flat, and a sole held near level
+/// then asks the ankle for more than it has (a sideways route along a staircase: −1.03 rad
+/// against the −1.0 rad limit). In the air the sole's pitch is free; the bump is a pair of
+/// minimum-jerk segments at rest at lift-off, at its peak and at touchdown (C², like the
+/// timeline's own curves), and the verifier checks the leaned sole's clearance like any other.
+/// Level soles (the gait option) stay level, and kicks keep their own sole motion.
+pub fn lean_swing_soles(
+    model: &Model,
+    tl: &Timeline,
+    feet: &mut [[FootState; 2]],
+    pelvis: &dyn Fn(usize) -> robot::Frame,
+) {
+    use super::spline::Quintic;
+    let n = feet.len();
+    let dt = tl.dt;
+    for s in tl.swings.iter().filter(|s| !s.kick && s.sole_mode != SoleMode::Level) {
+        let slot = foot_slot(s.foot);
+        let lower = model.joints[robot::leg_joints(s.foot).start + 4].lower + ANKLE_FOLD_MARGIN;
+        let k0 = ((s.t_liftoff / dt).ceil() as usize).min(n);
+        let k1 = ((s.t_touchdown / dt).floor() as usize + 1).min(n);
+        // How far past the margin the ankle would bend at sample k (negative: within it).
+        let need = |k: usize, feet: &[[FootState; 2]]| {
+            let f = &feet[k][slot];
+            if f.contact != Contact::Air {
+                return f64::NEG_INFINITY;
+            }
+            robot::leg_angles(model, s.foot, &pelvis(k), &ankle_frame(f)).map_or(f64::NEG_INFINITY, |q| lower - q[4])
+        };
+        if (k0..k1).step_by(LEAN_SCREEN_STRIDE).all(|k| need(k, feet) < -LEAN_SCREEN) {
+            continue;
+        }
+        let needs: Vec<f64> = (k0..k1).map(|k| need(k, feet)).collect();
+        let Some((peak, &most)) = needs.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1)) else { continue };
+        if most <= 0.0 {
+            continue;
+        }
+        let (t0, t1) = (s.t_liftoff, s.t_touchdown);
+        let t_peak = ((k0 + peak) as f64 * dt).clamp(t0 + 0.1 * (t1 - t0), t1 - 0.1 * (t1 - t0));
+        let (rise, fall) = (Quintic::rest_to_rest(t0, 0.0, t_peak, 1.0), Quintic::rest_to_rest(t_peak, 1.0, t1, 0.0));
+        let bump = |t: f64| if t <= t_peak { rise.eval(t).p } else { fall.eval(t).p };
+        let lean = needs
+            .iter()
+            .enumerate()
+            .filter(|(_, need)| **need > 0.0)
+            .map(|(i, need)| need / bump((k0 + i) as f64 * dt).max(1e-9))
+            .fold(0.0, f64::max);
+        if lean > MAX_SWING_LEAN {
+            continue;
+        }
+        for (k, f) in feet.iter_mut().enumerate().take(k1).skip(k0) {
+            f[slot].pitch += lean * bump(k as f64 * dt);
+        }
+    }
 }
 
 /// Fraction of the leg's reach (hip centre → ankle) the crouch keeps every leg within: the rest
@@ -778,7 +858,6 @@ pub fn multibody_zmp(
 
 /// Height of the ground plane the ZMP is taken on: the contact feet's surfaces.
 pub fn support_surface(feet: &[FootState; 2]) -> f64 {
-    use super::timeline::Contact;
     let mut sum = 0.0;
     let mut count = 0.0;
     for f in feet {
@@ -887,6 +966,64 @@ mod tests {
         assert!((frame.rot - q.to_rotation_matrix().matrix()).norm() < 1e-15);
         assert_eq!(frame.pos, Vector3::new(0.1, -0.2, 0.05));
     }
+
+    #[test]
+    fn a_swing_sole_leans_toe_down_where_the_folded_leg_would_pass_the_ankle_limit() {
+        let model = Model::thbip2().expect("model");
+        let tl = timeline_of(6);
+        let before: Vec<[FootState; 2]> = (0..tl.sample_count).map(|k| tl.feet(tl.time(k))).collect();
+        // A pelvis crouched far below standing height over the feet's midpoint: the foot lifted
+        // behind the hip folds its leg past the ankle's dorsiflexion.
+        let standing = model.standing_config().base;
+        let pelvis = |k: usize| {
+            let f = &before[k];
+            let mut base = standing;
+            base.translation.x = (f[0].ankle[0] + f[1].ankle[0]) / 2.0;
+            base.translation.z -= CROUCH_DROP;
+            robot::Frame::of(&base)
+        };
+        let ankle_pitch = |feet: &[FootState; 2], k: usize, foot: Foot| {
+            robot::leg_angles(&model, foot, &pelvis(k), &ankle_frame(&feet[foot_slot(foot)])).expect("reachable")[4]
+        };
+        let lower = |foot: Foot| model.joints[robot::leg_joints(foot).start + 4].lower;
+        let air = |feet: &[FootState; 2], foot: Foot| feet[foot_slot(foot)].contact == Contact::Air;
+        let worst = (0..tl.sample_count)
+            .flat_map(|k| [Foot::Left, Foot::Right].map(|foot| (k, foot)))
+            .filter(|&(k, foot)| air(&before[k], foot))
+            .map(|(k, foot)| ankle_pitch(&before[k], k, foot) - lower(foot))
+            .fold(f64::INFINITY, f64::min);
+        assert!(worst < 0.0, "the case must pass the limit before leaning: {worst}");
+
+        let mut after = before.clone();
+        lean_swing_soles(&model, &tl, &mut after, &pelvis);
+        let mut leaned = 0;
+        for k in 0..tl.sample_count {
+            for foot in [Foot::Left, Foot::Right] {
+                let (b, a) = (&before[k][foot_slot(foot)], &after[k][foot_slot(foot)]);
+                let extra = a.pitch - b.pitch;
+                if !air(&before[k], foot) {
+                    assert_eq!(extra, 0.0, "a sole in contact keeps its pitch (sample {k})");
+                    continue;
+                }
+                assert!((-1e-12..=MAX_SWING_LEAN).contains(&extra), "extra {extra} at sample {k}");
+                leaned += usize::from(extra > 0.0);
+                let q = ankle_pitch(&after[k], k, foot);
+                assert!(q >= lower(foot) + ANKLE_FOLD_MARGIN - 1e-3, "ankle {q} at sample {k}");
+            }
+        }
+        assert!(leaned > 0);
+        // C²: the extra pitch starts and ends at rest, and its second difference stays bounded.
+        for slot in 0..2 {
+            let extra: Vec<f64> = (0..tl.sample_count).map(|k| after[k][slot].pitch - before[k][slot].pitch).collect();
+            for k in 1..extra.len() - 1 {
+                let acc = (extra[k + 1] - 2.0 * extra[k] + extra[k - 1]) / (tl.dt * tl.dt);
+                assert!(acc.abs() < 20.0, "extra pitch acceleration {acc} rad/s² at sample {k}");
+            }
+        }
+    }
+
+    /// How far (m) below standing height the leaning test crouches the pelvis.
+    const CROUCH_DROP: f64 = 0.08;
 
     #[test]
     fn crouch_covers_any_need_and_rests_at_both_ends() {

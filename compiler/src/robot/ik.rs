@@ -150,6 +150,19 @@ pub fn leg_ik(model: &Model, foot: Foot, pelvis: &Isometry3<f64>, ankle: &Isomet
 /// [`leg_ik`] with the pelvis and ankle frames as rotation matrices (for a caller that has them,
 /// or moves the pelvis of both legs once).
 pub fn leg_ik_frames(model: &Model, foot: Foot, pelvis: &Frame, ankle: &Frame) -> Result<[f64; 6], IkError> {
+    let q = leg_angles(model, foot, pelvis, ankle)?;
+    for (k, j) in leg_joints(foot).enumerate() {
+        let jm = &model.joints[j];
+        if q[k] < jm.lower - 1e-9 || q[k] > jm.upper + 1e-9 {
+            return Err(IkError::JointLimit { joint: JOINT_NAMES[j], value: q[k] });
+        }
+    }
+    Ok(q)
+}
+
+/// [`leg_ik_frames`] without the joint limits: the angles a pose asks of the leg, for a caller
+/// that measures how far they are from the limits.
+pub fn leg_angles(model: &Model, foot: Foot, pelvis: &Frame, ankle: &Frame) -> Result<[f64; 6], IkError> {
     let leg = model.leg(foot);
     let (a, b) = (leg.thigh, leg.shank);
     let (rp, rf, pf) = (pelvis.rot, ankle.rot, ankle.pos);
@@ -187,12 +200,6 @@ pub fn leg_ik_frames(model: &Model, foot: Foot, pelvis: &Frame, ankle: &Frame) -
     }
     if q[3] < STRETCHED_KNEE_MARGIN {
         return Err(IkError::StretchedKnee { knee: q[3] });
-    }
-    for (k, j) in leg_joints(foot).enumerate() {
-        let jm = &model.joints[j];
-        if q[k] < jm.lower - 1e-9 || q[k] > jm.upper + 1e-9 {
-            return Err(IkError::JointLimit { joint: JOINT_NAMES[j], value: q[k] });
-        }
     }
     Ok(q)
 }

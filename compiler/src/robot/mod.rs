@@ -23,7 +23,7 @@ pub use dynamics::{
     momentum_rate, potential_energy, rnea, support_wrenches, zmp, zmp_of_wrench,
 };
 pub use error::RobotError;
-pub use ik::{Frame, IkError, leg_fk, leg_ik, leg_ik_frames};
+pub use ik::{Frame, IkError, leg_angles, leg_fk, leg_ik, leg_ik_frames};
 pub use kinematics::{
     Acceleration, Config, ContactWrench, Data, State, Velocity, Wrench, forward_kinematics, forward_motion,
 };
