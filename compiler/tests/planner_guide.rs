@@ -146,51 +146,81 @@ fn astar_alone_finds_a_first_plan_around_corners_in_few_expansions() {
     }
 }
 
-/// A goal behind the start on open floor, where the dynamic calling gives T_a alone: the stance
-/// turns round on forward, gently curving steps, which neither the distance bound nor the
-/// descent guide knows. Once the guided round stalls there it orders by the open-floor guide:
-/// before, A* alone had no plan after 100 k expansions for a goal 1 m behind, and auto handed
-/// over to the RRT, which had none within 300 ms either (or one of 86–100 steps beside it).
-#[test]
-fn a_goal_behind_the_start_on_open_floor_is_planned_by_a_star() {
+/// Navigates on `map` from `start` to `goal` with `planner` and `deadline` (s).
+fn navigate_on(
+    map: &GridMap,
+    start: language::ir::Pose2,
+    goal: language::ir::Pose2,
+    planner: PlannerChoice,
+    deadline: f64,
+) -> compiler::footstep::navigate::NavOutcome {
     use compiler::footstep::approach::ApproachTable;
-    use language::ir::Pose2;
     let params = FootstepParams::default();
     let model = TransitionModel::stdlib("thbip2").unwrap();
     let options = PlanOptions::default();
     let table = ApproachTable::for_options(&model, &options);
+    let terrain = compiler::footstep::lower::planning_terrain(map, &params);
+    compiler::footstep::navigate::navigate(
+        &terrain,
+        &params,
+        &model,
+        Some(&table),
+        &options,
+        compiler::footstep::navigate::goal_footholds(&model, start),
+        goal,
+        planner,
+        deadline,
+        0,
+        Default::default(),
+    )
+}
+
+/// A goal behind the start on open floor, where the dynamic calling gives T_a alone: the stance
+/// turns round on forward, gently curving steps, which neither the distance bound nor the
+/// descent guide knows. The start faces away, so the guided round orders by the open-floor
+/// guide from its first expansion: before, A* alone had no plan after 100 k expansions for a
+/// goal 1 m behind and auto handed over to the RRT, which had none within 300 ms either (or one
+/// of 86–100 steps beside it); with the guide only once the round had stalled, the first plans
+/// came after 3,036–3,593 expansions.
+#[test]
+fn a_goal_behind_the_start_on_open_floor_is_planned_by_a_star() {
+    use language::ir::Pose2;
     let map = GridMap::from_decl(&map_decl("open", [5.0, 5.0], 0.01, vec![]), &|p| std::fs::read(p)).unwrap();
-    let terrain = compiler::footstep::lower::planning_terrain(&map, &params);
     let start = Pose2 { x: 2.5, y: 2.5, yaw: 0.0 };
-    // The first plans come some 600 expansions after the stall window (3 000) ends the guide's wait.
     for (back, goal_yaw) in [(1.0, 0.0), (1.0, 180.0), (2.0, 0.0), (2.0, 180.0)] {
         let goal = Pose2 { x: 2.5 - back, y: 2.5, yaw: f64::to_radians(goal_yaw) };
-        let run = |planner, deadline| {
-            compiler::footstep::navigate::navigate(
-                &terrain,
-                &params,
-                &model,
-                Some(&table),
-                &options,
-                compiler::footstep::navigate::goal_footholds(&model, start),
-                goal,
-                planner,
-                deadline,
-                0,
-                Default::default(),
-            )
-        };
         let case = format!("{back} m behind, facing {goal_yaw}°");
-        let astar = run(PlannerChoice::AStar, 1.0);
+        let astar = navigate_on(&map, start, goal, PlannerChoice::AStar, 1.0);
         assert!(astar.failure.is_none(), "{case}: {:?}", astar.failure);
         let (expansions, _) = astar.first_solution.expect("a first plan");
         eprintln!("{case}: first plan after {expansions} expansions, {} steps", astar.steps.len());
-        assert!(expansions <= 5_000, "{case}: first plan after {expansions} expansions");
+        assert!(expansions <= 500, "{case}: first plan after {expansions} expansions");
         // Two turns round on T_a's arcs and the walk between: some 30–40 steps, not 90.
         assert!(astar.steps.len() <= 42, "{case}: {} steps", astar.steps.len());
-        let auto = run(PlannerChoice::Auto, 0.3);
+        let auto = navigate_on(&map, start, goal, PlannerChoice::Auto, 0.3);
         assert!(auto.failure.is_none(), "{case}, auto: {:?}", auto.failure);
         assert_eq!(auto.report.planner, "A*", "{case}: auto keeps A*'s plan");
         assert!(auto.steps.len() <= 42, "{case}, auto: {} steps", auto.steps.len());
     }
+}
+
+/// A start facing away from its goal 0.37 m from the map's edge, which is no clear area: the
+/// guided round starts with the descent guide alone, stalls once the stance has walked into the
+/// open still facing away, and only then orders by the open-floor guide. Without that switch
+/// auto handed over to the RRT and had no plan within 300 ms (E0407; seed 7 of the random
+/// campaign).
+#[test]
+fn a_start_facing_away_by_the_maps_edge_takes_up_the_open_floor_guide_when_it_stalls() {
+    use language::ir::Pose2;
+    let strip = Feature {
+        kind: FeatureKind::Strip { center: [0.91, 2.31], size: [1.09, 0.05], yaw: 0.0, height: 0.05 },
+        span: Default::default(),
+    };
+    let map = GridMap::from_decl(&map_decl("edge", [4.0, 4.0], 0.01, vec![strip]), &|p| std::fs::read(p)).unwrap();
+    let start = Pose2 { x: 3.63, y: 1.57, yaw: f64::to_radians(270.0) };
+    let goal = Pose2 { x: 2.87, y: 3.12, yaw: f64::to_radians(-75.0) };
+    let auto = navigate_on(&map, start, goal, PlannerChoice::Auto, 0.3);
+    assert!(auto.failure.is_none(), "{:?}", auto.failure);
+    assert_eq!(auto.report.planner, "A*");
+    assert!(auto.steps.len() <= 45, "{} steps", auto.steps.len());
 }

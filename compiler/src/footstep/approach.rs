@@ -43,14 +43,32 @@ pub struct ApproachTable {
     /// `[heading][iy][ix]` for a right support (the left foot placed next). A left support is
     /// its mirror image (y and headings negated): the model and the goal region are symmetric.
     cost: Vec<u32>,
-    /// The open-floor guide toward the same goal region, built when a search first asks.
-    open_floor: std::sync::OnceLock<OpenFloorGuide>,
+    /// The open-floor guide toward the same goal region.
+    open_floor: OpenFloorGuide,
 }
 
 impl ApproachTable {
     /// The table for `model` and `costs`, with the goal region of `tolerance` (m, stance
     /// midpoint) and `yaw_tolerance` (rad).
     pub fn new(model: &TransitionModel, costs: &StepCosts, tolerance: f64, yaw_tolerance: f64) -> ApproachTable {
+        // The open-floor guide takes about half the table's time and shares nothing with it: it
+        // is built beside it (A* asks it at its first expansion whether the start faces away).
+        let near_goal = 2.0 * model.max_reach() + tolerance;
+        let guide = || OpenFloorGuide::new(model, costs, tolerance, yaw_tolerance, near_goal);
+        let parallel = std::thread::available_parallelism().map_or(1, |p| p.get()) >= 2;
+        std::thread::scope(|s| {
+            let beside = parallel.then(|| s.spawn(guide));
+            let mut table = ApproachTable::without_guide(model, costs, tolerance, yaw_tolerance);
+            table.open_floor = match beside {
+                Some(h) => h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)),
+                None => guide(),
+            };
+            table
+        })
+    }
+
+    /// The table with an empty open-floor guide.
+    fn without_guide(model: &TransitionModel, costs: &StepCosts, tolerance: f64, yaw_tolerance: f64) -> ApproachTable {
         let n = (2.0 * RADIUS / CELL).round() as usize;
         let bins = model.heading_bins as usize;
         let bin = model.bin_angle();
@@ -62,7 +80,7 @@ impl ApproachTable {
             tolerance,
             yaw_tolerance,
             cost: vec![u32::MAX; bins * n * n],
-            open_floor: std::sync::OnceLock::new(),
+            open_floor: OpenFloorGuide::placeholder(),
         };
         // Offsets of the left foot from a right support at each heading, in the goal frame;
         // the lattice rounds each one (in the frame of the root it grew from) by up to `slack`.
@@ -195,16 +213,13 @@ impl ApproachTable {
     }
 
     /// The open-floor guide toward this table's goal region, for the model and costs the table
-    /// was built from (built on the first call).
-    pub fn open_floor(&self, model: &TransitionModel, costs: &StepCosts) -> &OpenFloorGuide {
-        self.open_floor.get_or_init(|| {
-            let near_goal = 2.0 * model.max_reach() + self.tolerance;
-            OpenFloorGuide::new(model, costs, self.tolerance, self.yaw_tolerance, near_goal)
-        })
+    /// was built from.
+    pub fn open_floor(&self) -> &OpenFloorGuide {
+        &self.open_floor
     }
 
     pub fn memory_bytes(&self) -> usize {
-        self.cost.len() * 4 + self.open_floor.get().map_or(0, OpenFloorGuide::memory_bytes)
+        self.cost.len() * 4 + self.open_floor.memory_bytes()
     }
 }
 
@@ -312,6 +327,11 @@ pub struct OpenFloorGuide {
 }
 
 impl OpenFloorGuide {
+    /// An empty guide, held by a table until its own is built.
+    fn placeholder() -> OpenFloorGuide {
+        OpenFloorGuide { n: 0, bins: 0, bin: 1.0, cost: Vec::new(), per_metre: 0.0, per_bin: 0 }
+    }
+
     /// The guide for `model` and `costs`, toward the goal region of `tolerance` (m) and
     /// `yaw_tolerance` (rad); T_d applies within `near_goal` (m) of the goal, as in the search.
     pub fn new(
