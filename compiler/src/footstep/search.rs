@@ -974,10 +974,10 @@ impl<'a> Graph<'a> {
             return false;
         }
         let least_h = |g: &Graph| roots.iter().map(|&r| g.h_of(r)).min().unwrap_or(0);
-        let (old, before) = (self.open_floor_on, least_h(self));
+        let before = least_h(self);
         self.open_floor_on = true;
         let after = least_h(self);
-        self.open_floor_on = old;
+        self.open_floor_on = false;
         after >= before.saturating_add(FACING_AWAY_STEPS * self.options.costs.step)
     }
 

@@ -472,6 +472,8 @@ const MAX_SWING_LEAN: f64 = 0.6;
 /// by ~0.005 rad per sample in a fold).
 const LEAN_SCREEN: f64 = 0.15;
 const LEAN_SCREEN_STRIDE: usize = 8;
+/// The ankle pitch among a leg's six joints (hip yaw, roll, pitch, knee, ankle pitch, roll).
+const ANKLE_PITCH: usize = 4;
 
 /// Pitches each swing sole further toe-down, by a smooth bump over its flight, wherever the leg
 /// would otherwise bend its ankle past dorsiflexion with the pelvis at `pelvis(k)` (world
@@ -493,7 +495,7 @@ pub fn lean_swing_soles(
     let dt = tl.dt;
     for s in tl.swings.iter().filter(|s| !s.kick && s.sole_mode != SoleMode::Level) {
         let slot = foot_slot(s.foot);
-        let lower = model.joints[robot::leg_joints(s.foot).start + 4].lower + ANKLE_FOLD_MARGIN;
+        let lower = model.joints[robot::leg_joints(s.foot).start + ANKLE_PITCH].lower + ANKLE_FOLD_MARGIN;
         let k0 = ((s.t_liftoff / dt).ceil() as usize).min(n);
         let k1 = ((s.t_touchdown / dt).floor() as usize + 1).min(n);
         // How far past the margin the ankle would bend at sample k (negative: within it).
@@ -502,7 +504,8 @@ pub fn lean_swing_soles(
             if f.contact != Contact::Air {
                 return f64::NEG_INFINITY;
             }
-            robot::leg_angles(model, s.foot, &pelvis(k), &ankle_frame(f)).map_or(f64::NEG_INFINITY, |q| lower - q[4])
+            robot::leg_angles(model, s.foot, &pelvis(k), &ankle_frame(f))
+                .map_or(f64::NEG_INFINITY, |q| lower - q[ANKLE_PITCH])
         };
         if (k0..k1).step_by(LEAN_SCREEN_STRIDE).all(|k| need(k, feet) < -LEAN_SCREEN) {
             continue;
@@ -972,20 +975,21 @@ mod tests {
         let model = Model::thbip2().expect("model");
         let tl = timeline_of(6);
         let before: Vec<[FootState; 2]> = (0..tl.sample_count).map(|k| tl.feet(tl.time(k))).collect();
-        // A pelvis crouched far below standing height over the feet's midpoint: the foot lifted
+        // A pelvis crouched 8 cm below standing height over the feet's midpoint: the foot lifted
         // behind the hip folds its leg past the ankle's dorsiflexion.
         let standing = model.standing_config().base;
         let pelvis = |k: usize| {
             let f = &before[k];
             let mut base = standing;
             base.translation.x = (f[0].ankle[0] + f[1].ankle[0]) / 2.0;
-            base.translation.z -= CROUCH_DROP;
+            base.translation.z -= 0.08;
             robot::Frame::of(&base)
         };
         let ankle_pitch = |feet: &[FootState; 2], k: usize, foot: Foot| {
-            robot::leg_angles(&model, foot, &pelvis(k), &ankle_frame(&feet[foot_slot(foot)])).expect("reachable")[4]
+            robot::leg_angles(&model, foot, &pelvis(k), &ankle_frame(&feet[foot_slot(foot)])).expect("reachable")
+                [ANKLE_PITCH]
         };
-        let lower = |foot: Foot| model.joints[robot::leg_joints(foot).start + 4].lower;
+        let lower = |foot: Foot| model.joints[robot::leg_joints(foot).start + ANKLE_PITCH].lower;
         let air = |feet: &[FootState; 2], foot: Foot| feet[foot_slot(foot)].contact == Contact::Air;
         let worst = (0..tl.sample_count)
             .flat_map(|k| [Foot::Left, Foot::Right].map(|foot| (k, foot)))
@@ -1021,9 +1025,6 @@ mod tests {
             }
         }
     }
-
-    /// How far (m) below standing height the leaning test crouches the pelvis.
-    const CROUCH_DROP: f64 = 0.08;
 
     #[test]
     fn crouch_covers_any_need_and_rests_at_both_ends() {
