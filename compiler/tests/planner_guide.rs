@@ -224,3 +224,25 @@ fn a_start_facing_away_by_the_maps_edge_takes_up_the_open_floor_guide_when_it_st
     assert_eq!(auto.report.planner, "A*");
     assert!(auto.steps.len() <= 45, "{} steps", auto.steps.len());
 }
+
+/// A start facing away from its goal 0.2 m from a low platform: A* stalls within its window and
+/// auto hands over, but the RRT cannot turn the stance round either (a 2 cm map, 2 m to a goal
+/// behind it). Auto's RRT spends half of what is left (`navigate::RRT_SHARE`), so A* resumes
+/// with the rest and plans it; with the whole rest spent on the RRT, auto had no plan at 300 ms.
+#[test]
+fn auto_keeps_budget_for_a_star_after_the_rrt_fails_to_turn_round() {
+    use language::ir::Pose2;
+    let platform = Feature {
+        kind: FeatureKind::Platform { center: [3.19, 0.92], size: [0.60, 0.60], yaw: 0.0, height: 0.038 },
+        span: Default::default(),
+    };
+    let map = GridMap::from_decl(&map_decl("low", [4.0, 4.0], 0.02, vec![platform]), &|p| std::fs::read(p)).unwrap();
+    let start = Pose2 { x: 2.88, y: 1.42, yaw: 0.0 };
+    let goal = Pose2 { x: 1.16, y: 2.39, yaw: f64::to_radians(160.0) };
+    let rrt = navigate_on(&map, start, goal, PlannerChoice::Rrt, 0.3);
+    assert!(rrt.failure.is_some(), "the RRT alone turns round here now: update this test");
+    let auto = navigate_on(&map, start, goal, PlannerChoice::Auto, 0.3);
+    assert!(auto.failure.is_none(), "{:?}", auto.failure);
+    assert_eq!(auto.report.planner, "A*");
+    assert!(auto.steps.len() <= 36, "{} steps", auto.steps.len());
+}

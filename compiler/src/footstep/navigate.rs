@@ -1,7 +1,7 @@
 //! Planning one `navigate` statement: A* (anytime), RRT or `auto`.
 //!
-//! `auto` runs A* and hands over to the RRT (a fresh tree from the start stance, the rest of the
-//! budget) when A* stagnates: no state closer to the goal by a fifth of a step's cost for
+//! `auto` runs A* and hands over to the RRT (a fresh tree from the start stance, half of what is
+//! left of the budget: [`RRT_SHARE`]) when A* stagnates: no state closer to the goal by a fifth of a step's cost for
 //! `stagnation_expansions`, or no plan after twice that many (the window is at most a quarter of
 //! the budget). A* then resumes with what the RRT left: the round it handed over in runs on until
 //! A* has a plan of its own, then the RRT plan's cost is the incumbent: the navigate returns the
@@ -22,6 +22,13 @@ use crate::world::terrain::Terrain;
 use language::ir::{Foot, PlannerChoice, Pose2};
 use language::{Diagnostic, Span};
 use std::time::Instant;
+
+/// The share of the budget left at A*'s stagnation that auto's RRT may spend. When the RRT has no
+/// plan, A* resumes with the rest: a stance facing away beside an obstacle stalls A* within the
+/// window, the RRT cannot turn it round either, and A* alone needs only a little more (the
+/// random campaigns, 400 navigations of seed 99 and 300 of seed 7: 348 → 350 and 266 → 268
+/// built with half rather than all of it; before A*'s open-floor guide, 340 → 333).
+pub const RRT_SHARE: f64 = 0.5;
 
 /// Everything one navigate produced, for the plan and for pictures.
 #[derive(Clone, Debug)]
@@ -177,7 +184,7 @@ pub fn navigate(
         }
     }
     // auto: hand over to RRT after the stagnation window without progress (at most a quarter of
-    // the budget, so the RRT keeps most of it).
+    // the budget, so most of it is left for the RRT and for A* after it).
     let stagnation =
         (planner == PlannerChoice::Auto).then_some(options.stagnation_expansions.min(max_expansions / 4).max(1));
     let stop;
@@ -199,14 +206,15 @@ pub fn navigate(
         graph.open_floor_after = guide.then_some(options.stagnation_expansions.min(max_expansions / 4).max(1));
         let limits = Limits { max_expansions, wall, stagnation, first_plan: false };
         // auto: on stagnation (a local minimum or a narrow passage) the RRT plans from the start
-        // stance with the rest of the budget, then A* resumes with what the RRT left, its plan's
+        // stance with half of what is left, then A* resumes with the rest, the RRT plan's
         // cost as the incumbent to beat: the cheaper plan of the two wins, with A*'s ε bound.
         let mut handed: Option<(super::rrt::RrtResult, (u64, f64))> = None;
         let mut hand = |left_over: u64| {
             let mut fresh = new_graph();
             let fresh_roots: Vec<u32> =
                 [(right, left), (left, right)].iter().filter_map(|(s, o)| fresh.add_root(*s, *o).ok()).collect();
-            let r = run_rrt(&mut fresh, &fresh_roots, left_over, wall, options, terrain, stance, goal, t0);
+            let share = (left_over as f64 * RRT_SHARE) as u64;
+            let r = run_rrt(&mut fresh, &fresh_roots, share, wall, options, terrain, stance, goal, t0);
             let h = HandOver { spent: r.expansions, plan_cost: r.path.as_ref().map(|_| r.cost) };
             let before = max_expansions - left_over;
             let found_at =
