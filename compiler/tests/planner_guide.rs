@@ -212,17 +212,11 @@ fn a_goal_behind_the_start_on_open_floor_is_planned_by_a_star() {
 #[test]
 fn a_start_facing_away_by_the_maps_edge_takes_up_the_open_floor_guide_when_it_stalls() {
     use language::ir::Pose2;
-    let strip = Feature {
-        kind: FeatureKind::Strip { center: [0.91, 2.31], size: [1.09, 0.05], yaw: 0.0, height: 0.05 },
-        span: Default::default(),
-    };
-    let map = GridMap::from_decl(&map_decl("edge", [4.0, 4.0], 0.01, vec![strip]), &|p| std::fs::read(p)).unwrap();
+    let strip = FeatureKind::Strip { center: [0.91, 2.31], size: [1.09, 0.05], yaw: 0.0, height: 0.05 };
+    let map = four_metre_map(0.01, strip);
     let start = Pose2 { x: 3.63, y: 1.57, yaw: f64::to_radians(270.0) };
     let goal = Pose2 { x: 2.87, y: 3.12, yaw: f64::to_radians(-75.0) };
-    let auto = navigate_on(&map, start, goal, PlannerChoice::Auto, 0.3);
-    assert!(auto.failure.is_none(), "{:?}", auto.failure);
-    assert_eq!(auto.report.planner, "A*");
-    assert!(auto.steps.len() <= 45, "{} steps", auto.steps.len());
+    assert_a_star_plans(&navigate_on(&map, start, goal, PlannerChoice::Auto, 0.3), 45);
 }
 
 /// A start facing away from its goal 0.2 m from a low platform: A* stalls within its window and
@@ -232,17 +226,24 @@ fn a_start_facing_away_by_the_maps_edge_takes_up_the_open_floor_guide_when_it_st
 #[test]
 fn auto_keeps_budget_for_a_star_after_the_rrt_fails_to_turn_round() {
     use language::ir::Pose2;
-    let platform = Feature {
-        kind: FeatureKind::Platform { center: [3.19, 0.92], size: [0.60, 0.60], yaw: 0.0, height: 0.038 },
-        span: Default::default(),
-    };
-    let map = GridMap::from_decl(&map_decl("low", [4.0, 4.0], 0.02, vec![platform]), &|p| std::fs::read(p)).unwrap();
+    let platform = FeatureKind::Platform { center: [3.19, 0.92], size: [0.60, 0.60], yaw: 0.0, height: 0.038 };
+    let map = four_metre_map(0.02, platform);
     let start = Pose2 { x: 2.88, y: 1.42, yaw: 0.0 };
     let goal = Pose2 { x: 1.16, y: 2.39, yaw: f64::to_radians(160.0) };
     let rrt = navigate_on(&map, start, goal, PlannerChoice::Rrt, 0.3);
     assert!(rrt.failure.is_some(), "the RRT alone turns round here now: update this test");
-    let auto = navigate_on(&map, start, goal, PlannerChoice::Auto, 0.3);
-    assert!(auto.failure.is_none(), "{:?}", auto.failure);
-    assert_eq!(auto.report.planner, "A*");
-    assert!(auto.steps.len() <= 36, "{} steps", auto.steps.len());
+    assert_a_star_plans(&navigate_on(&map, start, goal, PlannerChoice::Auto, 0.3), 36);
+}
+
+/// A 4 m × 4 m map at `resolution` (m) with one feature.
+fn four_metre_map(resolution: f64, kind: FeatureKind) -> GridMap {
+    let feature = Feature { kind, span: Default::default() };
+    GridMap::from_decl(&map_decl("one", [4.0, 4.0], resolution, vec![feature]), &|p| std::fs::read(p)).unwrap()
+}
+
+/// The navigate planned, by A* (under auto: not the RRT's plan), in at most `most_steps` steps.
+fn assert_a_star_plans(out: &compiler::footstep::navigate::NavOutcome, most_steps: usize) {
+    assert!(out.failure.is_none(), "{:?}", out.failure);
+    assert_eq!(out.report.planner, "A*");
+    assert!(out.steps.len() <= most_steps, "{} steps", out.steps.len());
 }

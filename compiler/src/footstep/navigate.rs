@@ -1,9 +1,9 @@
 //! Planning one `navigate` statement: A* (anytime), RRT or `auto`.
 //!
 //! `auto` runs A* and hands over to the RRT (a fresh tree from the start stance, half of what is
-//! left of the budget: [`RRT_SHARE`]) when A* stagnates: no state closer to the goal by a fifth of a step's cost for
-//! `stagnation_expansions`, or no plan after twice that many (the window is at most a quarter of
-//! the budget). A* then resumes with what the RRT left: the round it handed over in runs on until
+//! left of the budget: [`RRT_SHARE`]) when A* stagnates: no state closer to the goal by a fifth
+//! of a step's cost for `stagnation_expansions`, or no plan after twice that many (the window is
+//! at most a quarter of the budget). A* then resumes with what the RRT left: the round it handed over in runs on until
 //! A* has a plan of its own, then the RRT plan's cost is the incumbent: the navigate returns the
 //! cheaper of the two plans, with A*'s ε bound on it. Every expansion, of A*
 //! and of the RRT's local searches, counts against the one deterministic budget.
@@ -185,8 +185,8 @@ pub fn navigate(
     }
     // auto: hand over to RRT after the stagnation window without progress (at most a quarter of
     // the budget, so most of it is left for the RRT and for A* after it).
-    let stagnation =
-        (planner == PlannerChoice::Auto).then_some(options.stagnation_expansions.min(max_expansions / 4).max(1));
+    let window = options.stagnation_expansions.min(max_expansions / 4).max(1);
+    let stagnation = (planner == PlannerChoice::Auto).then_some(window);
     let stop;
     let mut partial: Vec<(Foothold, f64)>;
     let mut rrt_explored = Vec::new();
@@ -203,7 +203,7 @@ pub fn navigate(
         }
     } else {
         graph.guide_heading = guide;
-        graph.open_floor_after = guide.then_some(options.stagnation_expansions.min(max_expansions / 4).max(1));
+        graph.open_floor_after = guide.then_some(window);
         let limits = Limits { max_expansions, wall, stagnation, first_plan: false };
         // auto: on stagnation (a local minimum or a narrow passage) the RRT plans from the start
         // stance with half of what is left, then A* resumes with the rest, the RRT plan's
