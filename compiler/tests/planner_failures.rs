@@ -52,6 +52,19 @@ fn rise_too_high() {
 }
 
 #[test]
+fn a_start_on_a_platform_a_little_above_the_step_height_names_the_rise_not_the_deadline() {
+    // 4.3 cm against the 4 cm step height: within the map's 5 mm flatness tolerance, which the
+    // map-level blocker search allows, but not a step the planner takes. The search runs out
+    // of budget on the platform top.
+    let height = FootstepParams::default().step_height + 0.003;
+    let plat = feature(FeatureKind::Platform { center: [0.6, 2.5], size: [0.6, 0.6], yaw: 0.0, height });
+    let out = run(vec![plat], START, vec![nav(GOAL, PlannerChoice::AStar, 0.05)]);
+    assert_eq!(code(&out), "E0405", "{:?}", out.diagnostics);
+    let message = &out.diagnostics[0].message;
+    assert!(message.contains("rise of 4.3 cm at (0.91 m, 2.50 m)"), "the edge toward the goal: {message}");
+}
+
+#[test]
 fn no_passage_wider_than_the_stance() {
     // A wall across the map with a 10 cm slot.
     let walls = vec![bx(2.5, 1.2, 0.2, 2.6, 0.5), bx(2.5, 3.8, 0.2, 2.4, 0.5)];

@@ -1,6 +1,7 @@
 //! Why a `navigate` found no plan: name the blocking constraint.
 //!
-//! Run only after a search ran out of states. On the map's cells, starting at the start stance:
+//! Run after a search ran out of states, or out of budget without a plan (a definite blocker
+//! then beats blaming the deadline). On the map's cells, starting at the start stance:
 //! 1. a flood fill over standable cells whose neighbours differ by at most the step height
 //!    (crossing obstacles no higher than the step-over height). If the goal is not reached but
 //!    is reached once any rise is allowed, the lowest rise on the fill's border is the blocker
@@ -9,6 +10,11 @@
 //!    over the distance transform of impassable cells) is compared with the narrowest footprint
 //!    of the stance (`min(sole length, stance width + sole width) + 2 × clearance`, E0406);
 //! 3. else the search failed for a finer reason: E0408 with the rejection counts.
+//!
+//! The fill climbs the step height plus the map's flatness tolerance, as a foothold's height
+//! may sit that far above its cells. Out of budget after refusing steps for their rise, a fill
+//! that climbs the step height alone looks again (a start on a platform a few millimetres too
+//! high to step off).
 //!
 //! Cost: O(cells · log cells), paid only on failure.
 
@@ -33,31 +39,29 @@ fn passable(map: &GridMap, i: usize, base: i16, step_over_mm: i32) -> bool {
     }
 }
 
+/// The 4-neighbours of cell `i` on `map`.
+fn neighbours(map: &GridMap, i: usize) -> impl Iterator<Item = usize> {
+    let (ix, iy) = (i % map.nx, i / map.nx);
+    [
+        (ix > 0).then(|| i - 1),
+        (ix + 1 < map.nx).then(|| i + 1),
+        (iy > 0).then(|| i - map.nx),
+        (iy + 1 < map.ny).then(|| i + map.nx),
+    ]
+    .into_iter()
+    .flatten()
+}
+
 /// Flood fill from `start`: cells reached, and for each the surface height it was reached at.
 fn fill(map: &GridMap, start: usize, max_rise_mm: i32, step_over_mm: i32) -> Vec<Option<i16>> {
-    let (nx, ny) = (map.nx, map.ny);
-    let mut base = vec![None; nx * ny];
+    let mut base = vec![None; map.nx * map.ny];
     let mut queue = VecDeque::new();
     base[start] = Some(map.height_mm[start]);
     queue.push_back(start);
     while let Some(i) = queue.pop_front() {
         let b = base[i].unwrap_or(0);
-        let (ix, iy) = (i % nx, i / nx);
-        let mut nbrs = [usize::MAX; 4];
-        if ix > 0 {
-            nbrs[0] = i - 1;
-        }
-        if ix + 1 < nx {
-            nbrs[1] = i + 1;
-        }
-        if iy > 0 {
-            nbrs[2] = i - nx;
-        }
-        if iy + 1 < ny {
-            nbrs[3] = i + nx;
-        }
-        for j in nbrs {
-            if j == usize::MAX || base[j].is_some() || !passable(map, j, b, step_over_mm) {
+        for j in neighbours(map, i) {
+            if base[j].is_some() || !passable(map, j, b, step_over_mm) {
                 continue;
             }
             let nb = if map.kind[j] == CellKind::Standable {
@@ -76,6 +80,54 @@ fn fill(map: &GridMap, start: usize, max_rise_mm: i32, step_over_mm: i32) -> Vec
     base
 }
 
+/// The lowest rise on the border of the fill from cell `start` that climbs at most
+/// `max_rise_mm`, if that fill misses cell `goal` and one that climbs anything reaches it.
+fn lowest_rise_in_the_way(map: &GridMap, start: usize, goal: usize, max_rise_mm: i32, over_mm: i32) -> Option<Blocker> {
+    let limited = fill(map, start, max_rise_mm, over_mm);
+    if limited[goal].is_some() {
+        return None;
+    }
+    let free = fill(map, start, i32::MAX / 2, over_mm);
+    free[goal]?;
+    // The lowest rise, and of those the one nearest the goal: the way on toward it.
+    let (gx, gy) = ((goal % map.nx) as i64, (goal / map.nx) as i64);
+    let to_goal = |j: usize| ((j % map.nx) as i64 - gx).pow(2) + ((j / map.nx) as i64 - gy).pow(2);
+    let mut best: Option<(i32, i64, usize)> = None;
+    for i in 0..map.nx * map.ny {
+        let Some(b) = limited[i] else { continue };
+        for j in neighbours(map, i) {
+            if limited[j].is_none() && free[j].is_some() && map.kind[j] == CellKind::Standable {
+                let r = (map.height_mm[j] as i32 - b as i32).abs();
+                let key = (r, to_goal(j), j);
+                if r > max_rise_mm && best.is_none_or(|b| key < b) {
+                    best = Some(key);
+                }
+            }
+        }
+    }
+    best.map(|(r, _, j)| {
+        let (x, y) = map.cell_center(j % map.nx, j / map.nx);
+        Blocker::Rise { rise: r as f64 / 1000.0, at: [x, y] }
+    })
+}
+
+/// For a search that ran out of budget after refusing steps for their rise: the rise
+/// [`find_blocker`] lets pass within the map's flatness tolerance but the planner does not (a
+/// start on a 5.3 cm platform, with a 5.0 cm step height). The fill then climbs at most the step
+/// height itself, as the search does between clean surfaces.
+pub fn rise_past_step_height(
+    terrain: &Terrain,
+    params: &FootstepParams,
+    start: [f64; 2],
+    goal: [f64; 2],
+) -> Option<Blocker> {
+    let map = terrain.map;
+    let (s, g) = (map.cell_of(start[0], start[1])?, map.cell_of(goal[0], goal[1])?);
+    let rise_mm = (params.step_height * 1000.0).round() as i32;
+    let over_mm = (params.step_over_height * 1000.0).round() as i32 + terrain.tol_mm as i32;
+    lowest_rise_in_the_way(map, s.1 * map.nx + s.0, g.1 * map.nx + g.0, rise_mm, over_mm)
+}
+
 pub fn find_blocker(terrain: &Terrain, params: &FootstepParams, start: [f64; 2], goal: [f64; 2]) -> Blocker {
     let map = terrain.map;
     let (Some(s), Some(g)) = (map.cell_of(start[0], start[1]), map.cell_of(goal[0], goal[1])) else {
@@ -84,35 +136,8 @@ pub fn find_blocker(terrain: &Terrain, params: &FootstepParams, start: [f64; 2],
     let (si, gi) = (s.1 * map.nx + s.0, g.1 * map.nx + g.0);
     let rise_mm = (params.step_height * 1000.0).round() as i32 + terrain.tol_mm as i32;
     let over_mm = (params.step_over_height * 1000.0).round() as i32 + terrain.tol_mm as i32;
-    let limited = fill(map, si, rise_mm, over_mm);
-    if limited[gi].is_none() {
-        let free = fill(map, si, i32::MAX / 2, over_mm);
-        if free[gi].is_some() {
-            // The lowest rise on the border of the limited fill.
-            let mut best: Option<(i32, usize)> = None;
-            for i in 0..map.nx * map.ny {
-                let Some(b) = limited[i] else { continue };
-                let (ix, iy) = (i % map.nx, i / map.nx);
-                let nbrs = [
-                    (ix > 0).then(|| i - 1),
-                    (ix + 1 < map.nx).then(|| i + 1),
-                    (iy > 0).then(|| i - map.nx),
-                    (iy + 1 < map.ny).then(|| i + map.nx),
-                ];
-                for j in nbrs.into_iter().flatten() {
-                    if limited[j].is_none() && free[j].is_some() && map.kind[j] == CellKind::Standable {
-                        let r = (map.height_mm[j] as i32 - b as i32).abs();
-                        if r > rise_mm && best.is_none_or(|(br, _)| r < br) {
-                            best = Some((r, j));
-                        }
-                    }
-                }
-            }
-            if let Some((r, j)) = best {
-                let (x, y) = map.cell_center(j % map.nx, j / map.nx);
-                return Blocker::Rise { rise: r as f64 / 1000.0, at: [x, y] };
-            }
-        }
+    if let Some(rise) = lowest_rise_in_the_way(map, si, gi, rise_mm, over_mm) {
+        return rise;
     }
     // Widest way: max-bottleneck path over the clearance from impassable cells.
     let seed: Vec<bool> = (0..map.nx * map.ny)
@@ -135,14 +160,7 @@ pub fn find_blocker(terrain: &Terrain, params: &FootstepParams, start: [f64; 2],
             break;
         }
         let w = best[i];
-        let (ix, iy) = (i % map.nx, i / map.nx);
-        let nbrs = [
-            (ix > 0).then(|| i - 1),
-            (ix + 1 < map.nx).then(|| i + 1),
-            (iy > 0).then(|| i - map.nx),
-            (iy + 1 < map.ny).then(|| i + map.nx),
-        ];
-        for j in nbrs.into_iter().flatten() {
+        for j in neighbours(map, i) {
             if seed[j] {
                 continue;
             }
@@ -180,6 +198,18 @@ pub fn exhausted(
     span: Span,
 ) -> Diagnostic {
     let blocker = if terrain.map.bounded { find_blocker(terrain, params, start, goal) } else { Blocker::Other };
+    diagnostic(blocker, params, expansions, rejects, span)
+}
+
+/// The diagnostic naming `blocker`, for a search that expanded `expansions` states and refused
+/// the steps counted in `rejects` (E0408 for [`Blocker::Other`]).
+pub fn diagnostic(
+    blocker: Blocker,
+    params: &FootstepParams,
+    expansions: u64,
+    rejects: &RejectStats,
+    span: Span,
+) -> Diagnostic {
     match blocker {
         Blocker::Rise { rise, at } => Diagnostic::error(
             "E0405",

@@ -279,19 +279,18 @@ pub fn navigate(
         // look at the map before blaming the deadline.
         let definite = match stop {
             Stop::Exhausted => None,
-            _ if terrain.map.bounded => match diagnose::find_blocker(terrain, params, [mid.0, mid.1], [goal.x, goal.y])
-            {
-                diagnose::Blocker::Other => None,
-                _ => Some(diagnose::exhausted(
-                    terrain,
-                    params,
-                    [mid.0, mid.1],
-                    [goal.x, goal.y],
-                    out.report.expansions,
-                    &graph.rejects,
-                    span,
-                )),
-            },
+            _ if terrain.map.bounded => {
+                let (from, to) = ([mid.0, mid.1], [goal.x, goal.y]);
+                let blocker = match diagnose::find_blocker(terrain, params, from, to) {
+                    diagnose::Blocker::Other if graph.rejects.rises() > 0 => {
+                        diagnose::rise_past_step_height(terrain, params, from, to).unwrap_or(diagnose::Blocker::Other)
+                    }
+                    b => b,
+                };
+                let expansions = out.report.expansions;
+                (!matches!(blocker, diagnose::Blocker::Other))
+                    .then(|| diagnose::diagnostic(blocker, params, expansions, &graph.rejects, span))
+            }
             _ => None,
         };
         let diag = match (definite, stop) {

@@ -377,6 +377,10 @@ impl RejectStats {
             self.first[i] = Some(r);
         }
     }
+    /// How many steps were refused for their rise.
+    pub fn rises(&self) -> u64 {
+        self.counts[reject_kind(&Reject::Rise { rise: 0.0 })]
+    }
     /// Count a rejection of kind `i` seen before (its first instance is already recorded).
     fn add_again(&mut self, i: usize) {
         self.counts[i] += 1;
