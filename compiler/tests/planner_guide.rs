@@ -235,6 +235,29 @@ fn auto_keeps_budget_for_a_star_after_the_rrt_fails_to_turn_round() {
     assert_a_star_plans(&navigate_on(&map, start, goal, PlannerChoice::Auto, 0.3), 36);
 }
 
+/// A goal 25 m ahead across a hall of pillars, the start facing it on open floor: far beyond
+/// the open-floor guide's table, whose straight way at T_a's stride asks more than the
+/// distance bound in any heading and sees no pillars, so the start does not count as facing
+/// away. When it did, the first plan came after 26.8 k expansions instead of 242.
+#[test]
+fn a_far_goal_straight_ahead_keeps_the_descent_guide() {
+    use language::ir::Pose2;
+    let pillar = |i: usize, j: usize| {
+        let (x, y) = (3.0 + 2.0 * i as f64, 2.0 + 2.75 * j as f64 + 0.6 * ((i + j) % 2) as f64);
+        Feature {
+            kind: FeatureKind::Box { center: [x, y], size: [0.5, 0.5], yaw: 0.0, height: 0.5 },
+            span: Default::default(),
+        }
+    };
+    let pillars = (0..12).flat_map(|i| (0..5).map(move |j| pillar(i, j))).collect();
+    let map = GridMap::from_decl(&map_decl("hall", [30.0, 15.0], 0.05, pillars), &|p| std::fs::read(p)).unwrap();
+    let (start, goal) = (Pose2 { x: 1.0, y: 7.5, yaw: 0.0 }, Pose2 { x: 26.0, y: 7.0, yaw: 0.0 });
+    let out = navigate_on(&map, start, goal, PlannerChoice::AStar, 0.1);
+    assert!(out.failure.is_none(), "{:?}", out.failure);
+    let (expansions, _) = out.first_solution.expect("a first plan");
+    assert!(expansions <= 1_000, "first plan after {expansions} expansions");
+}
+
 /// A 4 m × 4 m map at `resolution` (m) with one feature.
 fn four_metre_map(resolution: f64, kind: FeatureKind) -> GridMap {
     let feature = Feature { kind, span: Default::default() };

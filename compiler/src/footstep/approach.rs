@@ -457,6 +457,14 @@ impl OpenFloorGuide {
         (c != u32::MAX).then(|| (c as f64 + beyond).min(u32::MAX as f64 - 1.0) as u32)
     }
 
+    /// Whether a support ankle at `(x, y)` lies inside the table around `goal` (see
+    /// [`OpenFloorGuide::estimate`]): beyond it the estimate is a straight way to its edge.
+    pub fn covers(&self, x: f64, y: f64, goal: (f64, f64, f64, f64, f64)) -> bool {
+        let (_, lx, ly) = in_goal_frame(x, y, 0.0, goal, 1.0);
+        let edge = GUIDE_RADIUS - GUIDE_CELL / 2.0;
+        lx.abs() <= edge && ly.abs() <= edge
+    }
+
     pub fn memory_bytes(&self) -> usize {
         self.cost.len() * 4
     }

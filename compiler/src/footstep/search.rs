@@ -964,17 +964,21 @@ impl<'a> Graph<'a> {
     }
 
     /// Whether a guided search from `roots` orders by the open-floor guide from its first
-    /// expansion: every root stands in a clear area and the guide asks at least
-    /// [`FACING_AWAY_STEPS`] more than the descent guide (a start facing away from a goal it
-    /// must turn round for: of 40 such navigates on open floor, under auto and A*, 27 plans
-    /// came out cheaper after the budget than when the round waited to stall first, by up to
-    /// 15 %, and one dearer, by 0.1 %).
+    /// expansion: every root stands in a clear area inside the guide's table and the guide asks
+    /// at least [`FACING_AWAY_STEPS`] more than the descent guide (a start facing away from a
+    /// goal it must turn round for: of 40 such navigates on open floor, under auto and A*, 27
+    /// plans came out cheaper after the budget than when the round waited to stall first, by
+    /// up to 15 %, and one dearer, by 0.1 %). Beyond the table the guide is a straight way at
+    /// T_a's stride, which asks more than the distance bound in any heading and sees no
+    /// obstacles (a 25 m hall of pillars took 26.8 k expansions to its first plan by it instead
+    /// of 242).
     fn start_faces_away(&mut self, roots: &[u32]) -> bool {
-        if self.open_floor_after.is_none()
-            || !self.guide_heading
-            || self.approach.is_none()
-            || !roots.iter().all(|&r| self.in_clear_area(&self.hold(r)))
-        {
+        let Some(table) = self.approach else { return false };
+        let near = |g: &Graph, r: &u32| {
+            let f = g.hold(*r);
+            g.in_clear_area(&f) && table.open_floor().covers(f.x, f.y, g.goal_frame)
+        };
+        if self.open_floor_after.is_none() || !self.guide_heading || !roots.iter().all(|r| near(self, r)) {
             return false;
         }
         let least_h = |g: &Graph| roots.iter().map(|&r| g.h_of(r)).min().unwrap_or(0);
