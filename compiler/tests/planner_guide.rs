@@ -219,19 +219,22 @@ fn a_start_facing_away_by_the_maps_edge_takes_up_the_open_floor_guide_when_it_st
     assert_a_star_plans(&navigate_on(&map, start, goal, PlannerChoice::Auto, 0.3), 45);
 }
 
-/// A start facing away from its goal 0.2 m from a low platform: A* stalls within its window and
-/// auto hands over, but the RRT cannot turn the stance round either (a 2 cm map, 2 m to a goal
-/// behind it). Auto's RRT spends half of what is left (`navigate::RRT_SHARE`), so A* resumes
-/// with the rest and plans it; with the whole rest spent on the RRT, auto had no plan at 300 ms.
+/// A start facing away from its goal 0.2 m from a low platform (a 2 cm map, 2 m to a goal
+/// behind it): A* stalls within its window and auto hands over. The RRT's extensions order by
+/// the open-floor guide toward their aim in any heading, so the RRT turns the stance round too
+/// (37 steps; with only its straight-line bound it had no plan at 300 ms, and on the empty map
+/// none at 1 s and 100 steps at 3 s). Under auto, whose RRT spends half of what is left
+/// (`navigate::RRT_SHARE`), A* plans it with the rest, cheaper.
 #[test]
-fn auto_keeps_budget_for_a_star_after_the_rrt_fails_to_turn_round() {
+fn the_rrt_turns_a_stance_round_beside_a_platform_and_auto_keeps_a_stars_plan() {
     use language::ir::Pose2;
     let platform = FeatureKind::Platform { center: [3.19, 0.92], size: [0.60, 0.60], yaw: 0.0, height: 0.038 };
     let map = four_metre_map(0.02, platform);
     let start = Pose2 { x: 2.88, y: 1.42, yaw: 0.0 };
     let goal = Pose2 { x: 1.16, y: 2.39, yaw: f64::to_radians(160.0) };
     let rrt = navigate_on(&map, start, goal, PlannerChoice::Rrt, 0.3);
-    assert!(rrt.failure.is_some(), "the RRT alone turns round here now: update this test");
+    assert!(rrt.failure.is_none(), "{:?}", rrt.failure);
+    assert!(rrt.steps.len() <= 40, "the RRT's plan: {} steps", rrt.steps.len());
     assert_a_star_plans(&navigate_on(&map, start, goal, PlannerChoice::Auto, 0.3), 36);
 }
 

@@ -324,12 +324,28 @@ pub struct OpenFloorGuide {
     per_metre: f64,
     /// The cost of turning one bin on T_a's steps (a step and its turn).
     per_bin: u32,
+    /// `[iy][ix]`: the least estimate over the goal headings for a right support at the origin
+    /// facing +x and the goal at the cell's centre, `AIM_RADIUS` around (see
+    /// [`OpenFloorGuide::toward`]).
+    any_heading: Vec<u32>,
 }
+
+/// Half-size of the square of [`OpenFloorGuide::toward`]'s table (m): beyond the RRT's 1.2 m
+/// steer.
+const AIM_RADIUS: f64 = 1.6;
 
 impl OpenFloorGuide {
     /// An empty guide, held by a table until its own is built.
     fn placeholder() -> OpenFloorGuide {
-        OpenFloorGuide { n: 0, bins: 0, bin: 1.0, cost: Vec::new(), per_metre: 0.0, per_bin: 0 }
+        OpenFloorGuide {
+            n: 0,
+            bins: 0,
+            bin: 1.0,
+            cost: Vec::new(),
+            per_metre: 0.0,
+            per_bin: 0,
+            any_heading: Vec::new(),
+        }
     }
 
     /// The guide for `model` and `costs`, toward the goal region of `tolerance` (m) and
@@ -348,7 +364,8 @@ impl OpenFloorGuide {
         let stride = model.placements[..model.set_end[0]].iter().map(|p| p.x).fold(0.0, f64::max).max(0.01);
         let per_metre = costs.step as f64 / stride;
         let per_bin = costs.step + costs.turn;
-        let mut guide = OpenFloorGuide { n, bins, bin, cost: vec![u32::MAX; bins * n * n], per_metre, per_bin };
+        let cost = vec![u32::MAX; bins * n * n];
+        let mut guide = OpenFloorGuide { n, bins, bin, cost, per_metre, per_bin, any_heading: Vec::new() };
         let offsets = rotated_offsets(model, places);
         let centre = |i: usize| -GUIDE_RADIUS + (i as f64 + 0.5) * GUIDE_CELL;
         let step_cost = |dk: i32| costs.step + costs.turn * dk.unsigned_abs();
@@ -409,7 +426,43 @@ impl OpenFloorGuide {
                 }
             }
         }
+        let m = (2.0 * AIM_RADIUS / GUIDE_CELL).round() as usize;
+        let aim_centre = |i: usize| -AIM_RADIUS + (i as f64 + 0.5) * GUIDE_CELL;
+        guide.any_heading = (0..m * m)
+            .map(|i| {
+                let (tx, ty) = (aim_centre(i % m), aim_centre(i / m));
+                (0..bins)
+                    .filter_map(|k| {
+                        let (s, c) = (k as f64 * bin).sin_cos();
+                        guide.estimate(0.0, 0.0, 0.0, true, (tx, ty, k as f64 * bin, s, c))
+                    })
+                    .min()
+                    .unwrap_or(u32::MAX)
+            })
+            .collect();
         guide
+    }
+
+    /// The estimate for a support ankle at `(x, y)` with heading `yaw`, the next step placing
+    /// the left foot when `placing_left`, to stand at `aim` in any heading (the least over the
+    /// goal headings: an RRT extension's target). Beyond the table, as
+    /// [`OpenFloorGuide::estimate`]. `None` for an empty guide.
+    #[inline]
+    pub fn toward(&self, x: f64, y: f64, yaw: f64, placing_left: bool, aim: [f64; 2]) -> Option<u32> {
+        let m = (2.0 * AIM_RADIUS / GUIDE_CELL).round() as usize;
+        if self.any_heading.len() != m * m {
+            return None;
+        }
+        let (s, c) = yaw.sin_cos();
+        let (dx, dy) = (aim[0] - x, aim[1] - y);
+        let (lx, ly) = (c * dx + s * dy, -s * dx + c * dy);
+        let ly = if placing_left { ly } else { -ly };
+        let edge = AIM_RADIUS - GUIDE_CELL / 2.0;
+        let (cx, cy) = (lx.clamp(-edge, edge), ly.clamp(-edge, edge));
+        let beyond = (lx - cx).hypot(ly - cy) * self.per_metre;
+        let cell = |v: f64| (((v + AIM_RADIUS) / GUIDE_CELL) as usize).min(m - 1);
+        let v = self.any_heading[cell(cy) * m + cell(cx)];
+        (v != u32::MAX).then(|| (v as f64 + beyond).min(u32::MAX as f64 - 1.0) as u32)
     }
 
     #[inline]
@@ -510,5 +563,26 @@ mod tests {
         // Beyond the table the straight way on adds T_a strides.
         let far = g.estimate(-3.5, -0.05, 0.0, true, GOAL).unwrap();
         assert!(far > g.estimate(-2.5, -0.05, 0.0, true, GOAL).unwrap() + 5 * 1000, "{far}");
+    }
+
+    #[test]
+    fn toward_an_aim_in_any_heading_it_asks_only_the_turn_the_aim_needs() {
+        let g = guide();
+        // An aim 1.2 m straight ahead: seven or eight strides and the last step; the goal's
+        // best heading is the one the stance walks in.
+        let ahead = g.toward(2.0, 1.0, 0.0, true, [3.2, 1.0]).unwrap();
+        assert!((7_000..=9_000).contains(&ahead), "{ahead}");
+        assert!(ahead <= g.estimate(2.0, 1.0, 0.0, true, (3.2, 1.0, 0.0, 0.0, 1.0)).unwrap());
+        // Behind: the arc round, though no heading is asked at the aim.
+        let behind = g.toward(2.0, 1.0, 0.0, true, [0.8, 1.0]).unwrap();
+        assert!(behind >= ahead + 10 * 1000, "ahead {ahead}, behind {behind}");
+        // The same aim in the support's frame costs the same in any world heading, and a left
+        // support is the mirror image.
+        let yaw = 2.0_f64;
+        let (s, c) = yaw.sin_cos();
+        let turned = g.toward(2.0, 1.0, yaw, true, [2.0 - 1.2 * c, 1.0 - 1.2 * s]).unwrap();
+        assert_eq!(turned, behind);
+        let behind_left = g.toward(2.0, 1.0, 0.0, true, [0.8, 1.3]).unwrap();
+        assert_eq!(g.toward(2.0, 1.0, 0.0, false, [0.8, 0.7]), Some(behind_left));
     }
 }

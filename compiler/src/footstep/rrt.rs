@@ -7,8 +7,9 @@
 //! else a uniform point of the map that a sole could stand on), picks the tree
 //! vertex whose stance midpoint is nearest to it, steers toward it by at most `STEER` metres and
 //! extends with a small weighted A* (ε = 3, `EXTEND_EXPANSIONS`, straight-line heuristic, any
-//! heading) toward that point: the state it gets closest to becomes a new vertex when it made
-//! progress. The local search turns and side-steps where a greedy step could not, so the tree
+//! heading, ordered by the open-floor guide toward the point in any heading, so a stance facing
+//! away walks T_a's arc round) toward that point: the state it gets closest to becomes a new
+//! vertex when it made progress. The local search turns and side-steps where a greedy step could not, so the tree
 //! crosses a narrow gap once a target falls beyond it. A vertex whose extension added nothing
 //! (no progress, or only a stance the tree already has) is set aside for later targets: pressed
 //! against a wall, it would otherwise be the nearest vertex to every target beyond that wall and
@@ -294,7 +295,8 @@ pub fn passages_on_route(h: &DistanceToGoal, points: &[[f64; 2]], [a, b]: [Footh
 /// Footholds with their swing heights, and the path cost.
 type Tail = (Vec<(Foothold, f64)>, u64);
 
-/// A small weighted A* from vertex `from` toward `aim` (any heading, straight-line heuristic):
+/// A small weighted A* from vertex `from` toward `aim` (any heading, straight-line heuristic,
+/// ordered by the open-floor guide toward `aim` where the navigate has an approach table):
 /// the state it expanded closest to `aim` as a vertex (parent unset, cost from `from`), if it
 /// moved, and the expansions spent.
 fn extend(
@@ -309,7 +311,7 @@ fn extend(
     let heuristic = DistanceToGoal::straight(aim, radius, radius);
     let region =
         Goal { pose: Pose2 { x: aim[0], y: aim[1], yaw: 0.0 }, tolerance: EXTEND_TOLERANCE, yaw_tolerance: 4.0 };
-    let mut local = graph.with_goal(options, &heuristic, region);
+    let mut local = graph.with_goal(options, &heuristic, region).with_aim_guide(graph.approach_table());
     // Most states this greedy search reaches are never expanded: their swings are checked only
     // when they are (2.4× cheaper expansions on `narrow`, ~1.5× more of them).
     local.lazy_swings = true;

@@ -465,6 +465,9 @@ pub struct Graph<'a> {
     /// The free-space approach bound, when it holds for this goal region, and whether the
     /// heuristic uses it now (from ARA*'s second round on, see [`ara_star_with_hand_over`]).
     approach: Option<&'a ApproachTable>,
+    /// Orders by the open-floor guide toward the goal's centre in any heading (see
+    /// [`Graph::with_aim_guide`]).
+    aim_guide: Option<&'a ApproachTable>,
     approach_on: bool,
     /// Goal pose with its heading's sine and cosine (for the approach table).
     goal_frame: (f64, f64, f64, f64, f64),
@@ -645,6 +648,7 @@ impl<'a> Graph<'a> {
             open_floor_after: None,
             open_floor_on: false,
             approach: None,
+            aim_guide: None,
             approach_on: false,
             goal_frame: goal_frame(goal),
             expansions: 0,
@@ -693,6 +697,7 @@ impl<'a> Graph<'a> {
             open_floor_after: None,
             open_floor_on: false,
             approach: self.approach.filter(|t| t.fits(goal.tolerance, goal.yaw_tolerance)),
+            aim_guide: None,
             approach_on: false,
             goal_frame: goal_frame(goal),
             expansions: 0,
@@ -887,6 +892,12 @@ impl<'a> Graph<'a> {
         if let Some(t) = self.approach.filter(|_| self.approach_on) {
             steps_turns =
                 steps_turns.max(t.lower_bound(f.x, f.y, f.yaw, f.foot == Foot::Right, self.goal_frame) as u64);
+        }
+        if let Some(t) = self.aim_guide
+            && let Some(e) =
+                t.open_floor().toward(f.x, f.y, f.yaw, f.foot == Foot::Right, [self.goal.pose.x, self.goal.pose.y])
+        {
+            steps_turns = steps_turns.max(e as u64);
         }
         if self.guide_heading {
             steps_turns += self.heading_guide(f, dg.min(df));
@@ -1221,6 +1232,19 @@ impl<'a> Graph<'a> {
         let dk = (wrap(to.yaw - support.yaw) / self.bin).round() as i32;
         let rise = crate::world::mm(to.z) as i32 - crate::world::mm(support.z) as i32;
         self.edge_cost(from, to, dk, rise, self.terrain.cell(to.x, to.y))
+    }
+
+    /// Order by `table`'s open-floor guide toward the goal's centre in any heading (an RRT
+    /// extension toward a point: on open floor a stance facing away walks an arc round to get
+    /// there, which its straight-line bound does not know). An estimate: no bound depends on it.
+    pub fn with_aim_guide(mut self, table: Option<&'a ApproachTable>) -> Graph<'a> {
+        self.aim_guide = table;
+        self
+    }
+
+    /// The approach table the search bounds its cost by, if any.
+    pub fn approach_table(&self) -> Option<&'a ApproachTable> {
+        self.approach
     }
 
     /// Use the approach table from the first round on (a search that starts near the goal and
