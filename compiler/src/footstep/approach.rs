@@ -330,9 +330,10 @@ pub struct OpenFloorGuide {
     any_heading: Vec<u32>,
 }
 
-/// Half-size of the square of [`OpenFloorGuide::toward`]'s table (m): beyond the RRT's 1.2 m
-/// steer.
-const AIM_RADIUS: f64 = 1.6;
+/// Cells across the square of [`OpenFloorGuide::toward`]'s table, and its half-size (m, 1.6 m:
+/// beyond the RRT's 1.2 m steer).
+const AIM_CELLS: usize = 64;
+const AIM_RADIUS: f64 = AIM_CELLS as f64 * GUIDE_CELL / 2.0;
 
 impl OpenFloorGuide {
     /// An empty guide, held by a table until its own is built.
@@ -426,7 +427,7 @@ impl OpenFloorGuide {
                 }
             }
         }
-        let m = (2.0 * AIM_RADIUS / GUIDE_CELL).round() as usize;
+        let m = AIM_CELLS;
         let aim_centre = |i: usize| -AIM_RADIUS + (i as f64 + 0.5) * GUIDE_CELL;
         guide.any_heading = (0..m * m)
             .map(|i| {
@@ -449,7 +450,7 @@ impl OpenFloorGuide {
     /// [`OpenFloorGuide::estimate`]. `None` for an empty guide.
     #[inline]
     pub fn toward(&self, x: f64, y: f64, yaw: f64, placing_left: bool, aim: [f64; 2]) -> Option<u32> {
-        let m = (2.0 * AIM_RADIUS / GUIDE_CELL).round() as usize;
+        let m = AIM_CELLS;
         if self.any_heading.len() != m * m {
             return None;
         }

@@ -9,8 +9,8 @@
 //! extends with a small weighted A* (ε = 3, `EXTEND_EXPANSIONS`, straight-line heuristic, any
 //! heading, ordered by the open-floor guide toward the point in any heading, so a stance facing
 //! away walks T_a's arc round) toward that point: the state it gets closest to becomes a new
-//! vertex when it made progress. The local search turns and side-steps where a greedy step could not, so the tree
-//! crosses a narrow gap once a target falls beyond it. A vertex whose extension added nothing
+//! vertex when it made progress. The local search turns and side-steps where a greedy step
+//! could not, so the tree crosses a narrow gap once a target falls beyond it. A vertex whose extension added nothing
 //! (no progress, or only a stance the tree already has) is set aside for later targets: pressed
 //! against a wall, it would otherwise be the nearest vertex to every target beyond that wall and
 //! spend a local search on each. A vertex within `CONNECT_RADIUS` of the
