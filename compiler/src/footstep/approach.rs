@@ -326,8 +326,8 @@ pub struct OpenFloorGuide {
     per_bin: u32,
     /// `[iy][ix]`: the least estimate over the goal headings for a right support at the origin
     /// facing +x and the goal at the cell's centre, `AIM_RADIUS` around (see
-    /// [`OpenFloorGuide::toward`]).
-    any_heading: Vec<u32>,
+    /// [`OpenFloorGuide::toward`]); tabulated when first asked (only the RRT asks).
+    any_heading: std::sync::OnceLock<Vec<u32>>,
 }
 
 /// Cells across the square of [`OpenFloorGuide::toward`]'s table, and its half-size (m, 1.6 m:
@@ -345,7 +345,7 @@ impl OpenFloorGuide {
             cost: Vec::new(),
             per_metre: 0.0,
             per_bin: 0,
-            any_heading: Vec::new(),
+            any_heading: Default::default(),
         }
     }
 
@@ -366,7 +366,7 @@ impl OpenFloorGuide {
         let per_metre = costs.step as f64 / stride;
         let per_bin = costs.step + costs.turn;
         let cost = vec![u32::MAX; bins * n * n];
-        let mut guide = OpenFloorGuide { n, bins, bin, cost, per_metre, per_bin, any_heading: Vec::new() };
+        let mut guide = OpenFloorGuide { n, bins, bin, cost, per_metre, per_bin, any_heading: Default::default() };
         let offsets = rotated_offsets(model, places);
         let centre = |i: usize| -GUIDE_RADIUS + (i as f64 + 0.5) * GUIDE_CELL;
         let step_cost = |dk: i32| costs.step + costs.turn * dk.unsigned_abs();
@@ -427,21 +427,32 @@ impl OpenFloorGuide {
                 }
             }
         }
-        let m = AIM_CELLS;
-        let aim_centre = |i: usize| -AIM_RADIUS + (i as f64 + 0.5) * GUIDE_CELL;
-        guide.any_heading = (0..m * m)
-            .map(|i| {
-                let (tx, ty) = (aim_centre(i % m), aim_centre(i / m));
-                (0..bins)
-                    .filter_map(|k| {
-                        let (s, c) = (k as f64 * bin).sin_cos();
-                        guide.estimate(0.0, 0.0, 0.0, true, (tx, ty, k as f64 * bin, s, c))
-                    })
-                    .min()
-                    .unwrap_or(u32::MAX)
-            })
-            .collect();
         guide
+    }
+
+    /// [`OpenFloorGuide::any_heading`], tabulated on first use.
+    fn any_heading(&self) -> &[u32] {
+        self.any_heading.get_or_init(|| {
+            if self.cost.is_empty() {
+                return Vec::new();
+            }
+            let headings: Vec<(f64, f64, f64)> = (0..self.bins)
+                .map(|k| {
+                    let yaw = k as f64 * self.bin;
+                    let (s, c) = yaw.sin_cos();
+                    (yaw, s, c)
+                })
+                .collect();
+            let aim_centre = |i: usize| -AIM_RADIUS + (i as f64 + 0.5) * GUIDE_CELL;
+            (0..AIM_CELLS * AIM_CELLS)
+                .map(|i| {
+                    let (tx, ty) = (aim_centre(i % AIM_CELLS), aim_centre(i / AIM_CELLS));
+                    let toward =
+                        |&(yaw, s, c): &(f64, f64, f64)| self.estimate(0.0, 0.0, 0.0, true, (tx, ty, yaw, s, c));
+                    headings.iter().filter_map(toward).min().unwrap_or(u32::MAX)
+                })
+                .collect()
+        })
     }
 
     /// The estimate for a support ankle at `(x, y)` with heading `yaw`, the next step placing
@@ -450,8 +461,8 @@ impl OpenFloorGuide {
     /// [`OpenFloorGuide::estimate`]. `None` for an empty guide.
     #[inline]
     pub fn toward(&self, x: f64, y: f64, yaw: f64, placing_left: bool, aim: [f64; 2]) -> Option<u32> {
-        let m = AIM_CELLS;
-        if self.any_heading.len() != m * m {
+        let (table, m) = (self.any_heading(), AIM_CELLS);
+        if table.len() != m * m {
             return None;
         }
         let (s, c) = yaw.sin_cos();
@@ -462,7 +473,7 @@ impl OpenFloorGuide {
         let (cx, cy) = (lx.clamp(-edge, edge), ly.clamp(-edge, edge));
         let beyond = (lx - cx).hypot(ly - cy) * self.per_metre;
         let cell = |v: f64| (((v + AIM_RADIUS) / GUIDE_CELL) as usize).min(m - 1);
-        let v = self.any_heading[cell(cy) * m + cell(cx)];
+        let v = table[cell(cy) * m + cell(cx)];
         (v != u32::MAX).then(|| (v as f64 + beyond).min(u32::MAX as f64 - 1.0) as u32)
     }
 
