@@ -52,12 +52,12 @@ fn a_step_up_deep_treads_is_planned_again() {
 }
 
 #[test]
-fn a_lattice_rounded_step_up_stairs_is_planned_again_and_the_result_is_deterministic() {
+fn an_rrt_step_on_stairs_a_leg_cannot_follow_is_planned_again_and_the_result_is_deterministic() {
     // The RRT's first plan takes a step on the 5 cm map's stairs that a leg cannot follow (the
     // trailing hip would pitch to 0.50 rad, outside its limits); planning again with the
-    // seeded RRT is deterministic too. (The mission before, a
-    // lattice-rounded 0.202 m step up a 4.6 cm tread, got a first plan the gait walks once
-    // the RRT's extensions ordered by the open-floor guide.)
+    // seeded RRT is deterministic too. (The mission before, a lattice-rounded 0.202 m step up
+    // a 4.6 cm tread, got a first plan the gait walks once the RRT's extensions ordered by the
+    // open-floor guide.)
     let map = "resolution 5 cm {\n  stairs at (2.0 m, 2.0 m) facing 0 deg steps 3 rise 4.0 cm tread 20 cm\n  platform at (3.2 m, 1.0 m) size (0.6 m, 0.6 m) height 4.5 cm\n}";
     let nav = "mission m on arena start (1.64 m, 0.67 m) facing 270 deg {\n  navigate to (1.53 m, 3.36 m) facing 285 deg planner rrt deadline 300 ms\n}";
     let a = check(map, nav, "E0501");
