@@ -300,6 +300,17 @@ fn gcd(a: u32, b: u32) -> u32 {
     if b == 0 { a } else { gcd(b, a % b) }
 }
 
+/// The cell (column, row) of a `GUIDE_CELL` grid over the square of half-size `radius` (m)
+/// around the origin that holds `(lx, ly)` clamped to the square's cell centres, and how far
+/// (m) the point lies beyond them.
+fn square_cell(lx: f64, ly: f64, radius: f64) -> (usize, usize, f64) {
+    let edge = radius - GUIDE_CELL / 2.0;
+    let (cx, cy) = (lx.clamp(-edge, edge), ly.clamp(-edge, edge));
+    let last = (2.0 * radius / GUIDE_CELL).round() as usize - 1;
+    let cell = |v: f64| (((v + radius) / GUIDE_CELL) as usize).min(last);
+    (cell(cx), cell(cy), (lx - cx).hypot(ly - cy))
+}
+
 /// Half-size of the square the open-floor guide covers around the goal (m).
 pub const GUIDE_RADIUS: f64 = 3.0;
 /// Cell size of the open-floor guide (m).
@@ -469,12 +480,14 @@ impl OpenFloorGuide {
         let (dx, dy) = (aim[0] - x, aim[1] - y);
         let (lx, ly) = (c * dx + s * dy, -s * dx + c * dy);
         let ly = if placing_left { ly } else { -ly };
-        let edge = AIM_RADIUS - GUIDE_CELL / 2.0;
-        let (cx, cy) = (lx.clamp(-edge, edge), ly.clamp(-edge, edge));
-        let beyond = (lx - cx).hypot(ly - cy) * self.per_metre;
-        let cell = |v: f64| (((v + AIM_RADIUS) / GUIDE_CELL) as usize).min(m - 1);
-        let v = table[cell(cy) * m + cell(cx)];
-        (v != u32::MAX).then(|| (v as f64 + beyond).min(u32::MAX as f64 - 1.0) as u32)
+        let (ix, iy, beyond) = square_cell(lx, ly, AIM_RADIUS);
+        self.plus_beyond(table[iy * m + ix], beyond)
+    }
+
+    /// Table value `v` plus the straight way at T_a's stride over `beyond` metres; `None` for
+    /// no value.
+    fn plus_beyond(&self, v: u32, beyond: f64) -> Option<u32> {
+        (v != u32::MAX).then(|| (v as f64 + beyond * self.per_metre).min(u32::MAX as f64 - 1.0) as u32)
     }
 
     #[inline]
@@ -501,12 +514,8 @@ impl OpenFloorGuide {
         goal: (f64, f64, f64, f64, f64),
     ) -> Option<u32> {
         let (rel, lx, ly) = in_goal_frame(x, y, yaw, goal, self.bin);
-        let edge = GUIDE_RADIUS - GUIDE_CELL / 2.0;
-        let (cx, cy) = (lx.clamp(-edge, edge), ly.clamp(-edge, edge));
-        let beyond = (lx - cx).hypot(ly - cy) * self.per_metre;
-        let (fx, fy) = ((cx + GUIDE_RADIUS) / GUIDE_CELL, (cy + GUIDE_RADIUS) / GUIDE_CELL);
-        let ix = (fx as usize).min(self.n - 1);
-        let (k, iy) = right_support(self.bins, self.n, rel.round(), (fy as usize).min(self.n - 1), placing_left);
+        let (ix, iy, beyond) = square_cell(lx, ly, GUIDE_RADIUS);
+        let (k, iy) = right_support(self.bins, self.n, rel.round(), iy, placing_left);
         let mut c = self.cost[self.index(k, ix, iy)];
         if c == u32::MAX {
             // Turning round from here leaves the table: the best heading's value, and a T_a
@@ -519,15 +528,14 @@ impl OpenFloorGuide {
                 })
                 .min()?;
         }
-        (c != u32::MAX).then(|| (c as f64 + beyond).min(u32::MAX as f64 - 1.0) as u32)
+        self.plus_beyond(c, beyond)
     }
 
     /// Whether a support ankle at `(x, y)` lies inside the table around `goal` (see
     /// [`OpenFloorGuide::estimate`]): beyond it the estimate is a straight way to its edge.
     pub fn covers(&self, x: f64, y: f64, goal: (f64, f64, f64, f64, f64)) -> bool {
         let (_, lx, ly) = in_goal_frame(x, y, 0.0, goal, 1.0);
-        let edge = GUIDE_RADIUS - GUIDE_CELL / 2.0;
-        lx.abs() <= edge && ly.abs() <= edge
+        square_cell(lx, ly, GUIDE_RADIUS).2 == 0.0
     }
 
     pub fn memory_bytes(&self) -> usize {

@@ -80,9 +80,30 @@ fn fill(map: &GridMap, start: usize, max_rise_mm: i32, step_over_mm: i32) -> Vec
     base
 }
 
-/// The lowest rise on the border of the fill from cell `start` that climbs at most
-/// `max_rise_mm`, if that fill misses cell `goal` and one that climbs anything reaches it.
-fn lowest_rise_in_the_way(map: &GridMap, start: usize, goal: usize, max_rise_mm: i32, over_mm: i32) -> Option<Blocker> {
+/// The highest obstacle above its surroundings a swing crosses (mm), with the map's tolerance.
+fn step_over_mm(terrain: &Terrain, params: &FootstepParams) -> i32 {
+    (params.step_over_height * 1000.0).round() as i32 + terrain.tol_mm as i32
+}
+
+/// The map cells of `start` and `goal`, if both lie on the map.
+fn cells(map: &GridMap, start: [f64; 2], goal: [f64; 2]) -> Option<(usize, usize)> {
+    let (s, g) = (map.cell_of(start[0], start[1])?, map.cell_of(goal[0], goal[1])?);
+    Some((s.1 * map.nx + s.0, g.1 * map.nx + g.0))
+}
+
+/// The lowest rise on the border of the fill from cell `start` that climbs at most the step
+/// height plus `slack_mm`, if that fill misses cell `goal` and one that climbs anything reaches
+/// it.
+fn lowest_rise_in_the_way(
+    terrain: &Terrain,
+    params: &FootstepParams,
+    start: usize,
+    goal: usize,
+    slack_mm: i32,
+) -> Option<Blocker> {
+    let map = terrain.map;
+    let max_rise_mm = (params.step_height * 1000.0).round() as i32 + slack_mm;
+    let over_mm = step_over_mm(terrain, params);
     let limited = fill(map, start, max_rise_mm, over_mm);
     if limited[goal].is_some() {
         return None;
@@ -121,24 +142,17 @@ pub fn rise_past_step_height(
     start: [f64; 2],
     goal: [f64; 2],
 ) -> Option<Blocker> {
-    let map = terrain.map;
-    let (s, g) = (map.cell_of(start[0], start[1])?, map.cell_of(goal[0], goal[1])?);
-    let rise_mm = (params.step_height * 1000.0).round() as i32;
-    let over_mm = (params.step_over_height * 1000.0).round() as i32 + terrain.tol_mm as i32;
-    lowest_rise_in_the_way(map, s.1 * map.nx + s.0, g.1 * map.nx + g.0, rise_mm, over_mm)
+    let (si, gi) = cells(terrain.map, start, goal)?;
+    lowest_rise_in_the_way(terrain, params, si, gi, 0)
 }
 
 pub fn find_blocker(terrain: &Terrain, params: &FootstepParams, start: [f64; 2], goal: [f64; 2]) -> Blocker {
     let map = terrain.map;
-    let (Some(s), Some(g)) = (map.cell_of(start[0], start[1]), map.cell_of(goal[0], goal[1])) else {
-        return Blocker::Other;
-    };
-    let (si, gi) = (s.1 * map.nx + s.0, g.1 * map.nx + g.0);
-    let rise_mm = (params.step_height * 1000.0).round() as i32 + terrain.tol_mm as i32;
-    let over_mm = (params.step_over_height * 1000.0).round() as i32 + terrain.tol_mm as i32;
-    if let Some(rise) = lowest_rise_in_the_way(map, si, gi, rise_mm, over_mm) {
+    let Some((si, gi)) = cells(map, start, goal) else { return Blocker::Other };
+    if let Some(rise) = lowest_rise_in_the_way(terrain, params, si, gi, terrain.tol_mm as i32) {
         return rise;
     }
+    let over_mm = step_over_mm(terrain, params);
     // Widest way: max-bottleneck path over the clearance from impassable cells.
     let seed: Vec<bool> = (0..map.nx * map.ny)
         .map(|i| {

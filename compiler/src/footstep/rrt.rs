@@ -311,7 +311,8 @@ fn extend(
     let heuristic = DistanceToGoal::straight(aim, radius, radius);
     let region =
         Goal { pose: Pose2 { x: aim[0], y: aim[1], yaw: 0.0 }, tolerance: EXTEND_TOLERANCE, yaw_tolerance: 4.0 };
-    let mut local = graph.with_goal(options, &heuristic, region).with_aim_guide(graph.approach_table());
+    let mut local =
+        graph.with_goal(options, &heuristic, region).with_aim_guide(graph.approach_table().map(|t| t.open_floor()));
     // Most states this greedy search reaches are never expanded: their swings are checked only
     // when they are (2.4× cheaper expansions on `narrow`, ~1.5× more of them).
     local.lazy_swings = true;

@@ -38,7 +38,7 @@
 //! states are generated per expansion: ~70–200 B per expansion in all (the bench's 2 s runs peak
 //! at 15–50 MB on the 5 m maps).
 
-use super::approach::ApproachTable;
+use super::approach::{ApproachTable, OpenFloorGuide};
 use super::heuristic::DistanceToGoal;
 use super::model::{TransitionModel, escalate};
 use super::params::{FootstepParams, PlanOptions};
@@ -467,7 +467,7 @@ pub struct Graph<'a> {
     approach: Option<&'a ApproachTable>,
     /// Orders by the open-floor guide toward the goal's centre in any heading (see
     /// [`Graph::with_aim_guide`]).
-    aim_guide: Option<&'a ApproachTable>,
+    aim_guide: Option<&'a OpenFloorGuide>,
     approach_on: bool,
     /// Goal pose with its heading's sine and cosine (for the approach table).
     goal_frame: (f64, f64, f64, f64, f64),
@@ -893,9 +893,8 @@ impl<'a> Graph<'a> {
             steps_turns =
                 steps_turns.max(t.lower_bound(f.x, f.y, f.yaw, f.foot == Foot::Right, self.goal_frame) as u64);
         }
-        if let Some(t) = self.aim_guide
-            && let Some(e) =
-                t.open_floor().toward(f.x, f.y, f.yaw, f.foot == Foot::Right, [self.goal.pose.x, self.goal.pose.y])
+        if let Some(guide) = self.aim_guide
+            && let Some(e) = guide.toward(f.x, f.y, f.yaw, f.foot == Foot::Right, [self.goal.pose.x, self.goal.pose.y])
         {
             steps_turns = steps_turns.max(e as u64);
         }
@@ -1234,11 +1233,11 @@ impl<'a> Graph<'a> {
         self.edge_cost(from, to, dk, rise, self.terrain.cell(to.x, to.y))
     }
 
-    /// Order by `table`'s open-floor guide toward the goal's centre in any heading (an RRT
-    /// extension toward a point: on open floor a stance facing away walks an arc round to get
-    /// there, which its straight-line bound does not know). An estimate: no bound depends on it.
-    pub fn with_aim_guide(mut self, table: Option<&'a ApproachTable>) -> Graph<'a> {
-        self.aim_guide = table;
+    /// Order by `guide` toward the goal's centre in any heading (an RRT extension toward a
+    /// point: on open floor a stance facing away walks an arc round to get there, which its
+    /// straight-line bound does not know). An estimate: no bound depends on it.
+    pub fn with_aim_guide(mut self, guide: Option<&'a OpenFloorGuide>) -> Graph<'a> {
+        self.aim_guide = guide;
         self
     }
 
