@@ -5,7 +5,7 @@
 //! Entry point: [`plan_mission`] (or [`plan_mission_detailed`] for partial plans and pictures).
 //! Module map: [`params`] robot numbers and options, [`model`] the transition model and its
 //! dynamic calling, [`validity`] footholds and swings, [`heuristic`] the goal-distance bound,
-//! [`search`] the footstep graph and ARA*, [`rrt`] the RRT, [`polish`] a cheaper finish, [`navigate`] one `navigate`
+//! [`search`] the footstep graph and ARA* (its OPEN list: [`open_list`]), [`rrt`] the RRT, [`polish`] a cheaper finish, [`navigate`] one `navigate`
 //! statement, [`diagnose`] naming the blocking constraint, [`lower`] statements → plan, [`svg`]
 //! the plan picture.
 
@@ -15,6 +15,7 @@ pub mod heuristic;
 pub mod lower;
 pub mod model;
 pub mod navigate;
+pub mod open_list;
 pub mod params;
 pub mod polish;
 pub mod rrt;

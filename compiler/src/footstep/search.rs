@@ -41,6 +41,7 @@
 use super::approach::{ApproachTable, OpenFloorGuide};
 use super::heuristic::DistanceToGoal;
 use super::model::{TransitionModel, escalate};
+use super::open_list::OpenList;
 use super::params::{FootstepParams, PlanOptions};
 use super::validity::{
     Reject, SoleRect, foothold_height, foothold_height_exact, soles_too_close, surely_on_obstacle,
@@ -49,44 +50,7 @@ use super::validity::{
 use crate::plan::Foothold;
 use crate::world::terrain::Terrain;
 use language::ir::{Foot, Pose2};
-use std::cmp::Reverse;
-use std::collections::{BinaryHeap, HashMap};
-use std::hash::{BuildHasherDefault, Hasher};
 use std::time::Instant;
-
-/// A small deterministic hasher (FxHash) for lattice keys.
-#[derive(Default)]
-pub struct FxHasher(u64);
-
-impl Hasher for FxHasher {
-    fn finish(&self) -> u64 {
-        // The multiply only carries upward: bring the well-mixed high bits down to where the
-        // table takes its bucket index (as rustc's FxHasher does).
-        self.0.rotate_left(26)
-    }
-    fn write(&mut self, bytes: &[u8]) {
-        for b in bytes {
-            self.write_u64(*b as u64);
-        }
-    }
-    fn write_u64(&mut self, v: u64) {
-        self.0 = (self.0.rotate_left(5) ^ v).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
-    }
-    fn write_u32(&mut self, v: u32) {
-        self.write_u64(v as u64)
-    }
-    fn write_i32(&mut self, v: i32) {
-        self.write_u64(v as u32 as u64)
-    }
-    fn write_u16(&mut self, v: u16) {
-        self.write_u64(v as u64)
-    }
-    fn write_u8(&mut self, v: u8) {
-        self.write_u64(v as u64)
-    }
-}
-
-pub type FxMap<K, V> = HashMap<K, V, BuildHasherDefault<FxHasher>>;
 
 /// Placement index of a root state (its `G` is the given start foot, not a lattice placement).
 pub const ROOT: u8 = u8::MAX;
@@ -290,6 +254,21 @@ impl StateIndex {
         (key.wrapping_mul(0x9e37_79b9_7f4a_7c15) >> (mask as u64).leading_zeros()) as usize
     }
     #[inline]
+    fn prefetch(&self, key: u64) {
+        if !self.slots.is_empty() {
+            crate::world::prefetch(&self.slots[StateIndex::home(key, self.slots.len() - 1)]);
+        }
+    }
+    /// Prefetches the node in `key`'s home slot.
+    #[inline]
+    fn prefetch_node(&self, key: u64, nodes: &Nodes) {
+        if let Some(&s) = self.slots.get(StateIndex::home(key, self.slots.len().wrapping_sub(1)))
+            && s != NONE
+        {
+            crate::world::prefetch(&nodes[s as usize]);
+        }
+    }
+    #[inline]
     fn get(&self, key: u64, nodes: &Nodes) -> Option<u32> {
         if self.slots.is_empty() {
             return None;
@@ -327,6 +306,96 @@ impl StateIndex {
         }
         self.slots[i] = id;
         self.len += 1;
+    }
+}
+
+/// Foot key → foothold result (`Ok(z)`, or the kind of rejection, [`reject_kind`]) of the
+/// footholds the terrain windows could not decide. Open addressing over 8-byte slots (load ≤
+/// 1/2) holding the 52-bit key and a 12-bit result code: a rejection's kind, or an index into
+/// the support heights met so far (a map has few; beyond [`MAX_HEIGHTS`] a result is simply
+/// not kept, and the check runs again). The slots are plain memory so that
+/// [`FootholdCache::prefetch`] can start a lookup's one cache-line load early.
+#[derive(Default)]
+struct FootholdCache {
+    slots: Vec<u64>,
+    len: usize,
+    heights: Vec<i16>,
+}
+
+/// A free slot (no key and code make it: codes stop below 0xfff).
+const NO_FOOT: u64 = u64::MAX;
+const KEY_BITS: u32 = 52;
+/// Codes below it are rejection kinds.
+const FIRST_HEIGHT_CODE: u64 = 8;
+const MAX_HEIGHTS: usize = 0xfff - FIRST_HEIGHT_CODE as usize;
+
+impl FootholdCache {
+    #[inline]
+    fn prefetch(&self, key: FootKey) {
+        if !self.slots.is_empty() {
+            crate::world::prefetch(&self.slots[StateIndex::home(key.0, self.slots.len() - 1)]);
+        }
+    }
+
+    #[inline]
+    fn get(&self, key: FootKey) -> Option<Result<i16, usize>> {
+        if self.slots.is_empty() {
+            return None;
+        }
+        let mask = self.slots.len() - 1;
+        let mut i = StateIndex::home(key.0, mask);
+        loop {
+            let s = self.slots[i];
+            if s == NO_FOOT {
+                return None;
+            }
+            if s & ((1 << KEY_BITS) - 1) == key.0 {
+                let code = s >> KEY_BITS;
+                return Some(if code < FIRST_HEIGHT_CODE {
+                    Err(code as usize)
+                } else {
+                    Ok(self.heights[(code - FIRST_HEIGHT_CODE) as usize])
+                });
+            }
+            i = (i + 1) & mask;
+        }
+    }
+
+    /// Records the result for a key not in the cache.
+    fn insert(&mut self, key: FootKey, result: Result<i16, usize>) {
+        let code = match result {
+            Err(kind) => kind as u64,
+            Ok(z) => match self.heights.iter().position(|&h| h == z) {
+                Some(i) => FIRST_HEIGHT_CODE + i as u64,
+                None if self.heights.len() < MAX_HEIGHTS => {
+                    self.heights.push(z);
+                    FIRST_HEIGHT_CODE + self.heights.len() as u64 - 1
+                }
+                None => return,
+            },
+        };
+        if (self.len + 1) * 2 > self.slots.len() {
+            let grown = vec![NO_FOOT; (self.slots.len() * 2).max(1024)];
+            let old = std::mem::replace(&mut self.slots, grown);
+            for s in old.into_iter().filter(|&s| s != NO_FOOT) {
+                self.place(s);
+            }
+        }
+        self.place(key.0 | code << KEY_BITS);
+        self.len += 1;
+    }
+
+    fn place(&mut self, slot: u64) {
+        let mask = self.slots.len() - 1;
+        let mut i = StateIndex::home(slot & ((1 << KEY_BITS) - 1), mask);
+        while self.slots[i] != NO_FOOT {
+            i = (i + 1) & mask;
+        }
+        self.slots[i] = slot;
+    }
+
+    fn bytes(&self) -> usize {
+        self.slots.len() * 8 + self.heights.len() * 2
     }
 }
 
@@ -387,16 +456,6 @@ impl RejectStats {
     }
 }
 
-/// Foothold cache entry: `Ok(z)` as `z` (mm) in the low 16 bits, a rejection as its kind + 1
-/// in the high bits.
-#[inline]
-fn pack_foothold(r: &Result<i16, Reject>) -> u32 {
-    match r {
-        Ok(z) => *z as u16 as u32,
-        Err(e) => (reject_kind(e) as u32 + 1) << 16,
-    }
-}
-
 /// What the heuristic and the goal test take from a support foot's heading: a function of the
 /// family's frame and the heading bin only, so worked out once per root for every bin.
 #[derive(Clone, Copy, Debug)]
@@ -439,9 +498,8 @@ pub struct Graph<'a> {
     frames: Vec<Frame>,
     pub nodes: Nodes,
     index: StateIndex,
-    /// Foothold validity by foot key ([`pack_foothold`]), for the footholds the terrain
-    /// windows could not decide.
-    feet: FxMap<u64, u32>,
+    /// Foothold validity by foot key, for the footholds the terrain windows could not decide.
+    feet: FootholdCache,
     /// `[side][heading][placement]`: the two soles keep their gap.
     apart: Vec<bool>,
     /// The start foot `G` of each root family, and the root support's height (mm).
@@ -510,11 +568,13 @@ struct Offer {
 }
 
 /// Lists of offers by pending state, in one buffer whose freed entries are reused; each state's
-/// list head by node id (4 bytes a node: cheaper than a map of the ~30 % of nodes with offers).
+/// list head by node id (4 bytes a node: cheaper than a map of the ~30 % of nodes with offers),
+/// and its list's length (1 byte: counting never walks the list's scattered entries).
 #[derive(Default)]
 struct Offers {
     entries: Chunked<Offer>,
     heads: Chunked<u32>,
+    counts: Chunked<u8>,
     free: Option<u32>,
 }
 
@@ -526,6 +586,7 @@ impl Offers {
     fn push(&mut self, id: u32, parent: u32, g: u32) {
         while self.heads.len() <= id as usize {
             self.heads.push(NONE);
+            self.counts.push(0);
         }
         let o = Offer { parent, g, next: self.heads[id as usize] };
         let at = match self.free {
@@ -541,15 +602,11 @@ impl Offers {
             }
         };
         self.heads[id as usize] = at;
+        self.counts[id as usize] += 1;
     }
 
     fn count(&self, id: u32) -> usize {
-        let (mut n, mut cur) = (0, self.head(id));
-        while cur != NONE {
-            n += 1;
-            cur = self.entries[cur as usize].next;
-        }
-        n
+        if (id as usize) < self.counts.len() { self.counts[id as usize] as usize } else { 0 }
     }
 
     fn release(&mut self, at: u32) {
@@ -562,6 +619,7 @@ impl Offers {
         let mut cur = self.head(id);
         if cur != NONE {
             self.heads[id as usize] = NONE;
+            self.counts[id as usize] = 0;
         }
         while cur != NONE {
             let next = self.entries[cur as usize].next;
@@ -589,12 +647,13 @@ impl Offers {
             NONE => self.heads[id as usize] = o.next,
             p => self.entries[p as usize].next = o.next,
         }
+        self.counts[id as usize] -= 1;
         self.release(best);
         Some(o)
     }
 
     fn bytes(&self) -> usize {
-        self.entries.bytes() + self.heads.bytes()
+        self.entries.bytes() + self.heads.bytes() + self.counts.bytes()
     }
 }
 
@@ -634,7 +693,7 @@ impl<'a> Graph<'a> {
             frames: Vec::new(),
             nodes: Nodes::default(),
             index: StateIndex::default(),
-            feet: FxMap::default(),
+            feet: FootholdCache::default(),
             apart,
             root_other: Vec::new(),
             root_z: Vec::new(),
@@ -683,7 +742,7 @@ impl<'a> Graph<'a> {
             frames: Vec::new(),
             nodes: Nodes::default(),
             index: StateIndex::default(),
-            feet: FxMap::default(),
+            feet: FootholdCache::default(),
             apart: self.apart.clone(),
             root_other: Vec::new(),
             root_z: Vec::new(),
@@ -797,7 +856,7 @@ impl<'a> Graph<'a> {
         if let Some(z) = self.terrain.flat_window(x, y) {
             return z;
         }
-        self.feet.get(&f.0).map(|&r| r as u16 as i16).unwrap_or(0)
+        self.feet.get(f).and_then(Result::ok).unwrap_or(0)
     }
 
     /// The heuristic's remaining-swing bound of one foot (see [`DistanceToGoal`]).
@@ -937,19 +996,19 @@ impl<'a> Graph<'a> {
         if let Some(z) = self.terrain.flat_window_at(cell) {
             return Ok(z);
         }
-        if let Some(&r) = self.feet.get(&key.0) {
-            return if r >> 16 == 0 { Ok(r as u16 as i16) } else { Err((r >> 16) as usize - 1) };
+        if let Some(r) = self.feet.get(key) {
+            return r;
         }
         let foot = if key.left() { Foot::Left } else { Foot::Right };
         let sole = SoleRect::new(self.params, foot, x, y, yaw);
         // Once an obstacle rejection is on record only the kind of the next ones counts.
         let on_obstacle = reject_kind(&Reject::OnObstacle { x, y });
         if self.rejects.first[on_obstacle].is_some() && surely_on_obstacle(self.terrain, self.params, &sole) {
-            self.feet.insert(key.0, (on_obstacle as u32 + 1) << 16);
+            self.feet.insert(key, Err(on_obstacle));
             return Err(on_obstacle);
         }
         let r = foothold_height_exact(self.terrain, self.params, &sole);
-        self.feet.insert(key.0, pack_foothold(&r));
+        self.feet.insert(key, r.as_ref().copied().map_err(reject_kind));
         match r {
             Ok(z) => Ok(z),
             Err(e) => {
@@ -1039,6 +1098,12 @@ impl<'a> Graph<'a> {
         for level in 0..4 {
             let end = self.model.set_end[level];
             for i in start..end {
+                self.prefetch_step(&e, i, false);
+            }
+            for i in start..end {
+                self.prefetch_step(&e, i, true);
+            }
+            for i in start..end {
                 tried += 1;
                 if self.try_step(&e, i, false, out) {
                     valid += 1;
@@ -1054,6 +1119,31 @@ impl<'a> Graph<'a> {
                 self.try_step(&e, i, true, out);
             }
         }
+    }
+
+    /// Starts the loads `try_step(e, i)` will wait on: the landing cell's terrain window, its
+    /// foothold cache slot and the successor's state-index slot; with `node`, the node that slot
+    /// names (after a first call has brought the slot in).
+    #[inline]
+    fn prefetch_step(&self, e: &Expansion, i: usize, node: bool) {
+        let f = e.f;
+        let bins = self.model.heading_bins as i32;
+        let (dx, dy) = self.model.offset(e.placing_left, f.k() as u32, i);
+        let dk = self.model.yaw_bins(e.placing_left, i);
+        let nk = (f.k() as i32 + dk).rem_euclid(bins) as u16;
+        let Some(nk) = FootKey::new(f.family(), f.ix() + dx, f.iy() + dy, nk, e.placing_left) else {
+            return;
+        };
+        if node {
+            self.index.prefetch_node(nk.state(i as u8), &self.nodes);
+            return;
+        }
+        let w = self.world(nk);
+        if let Some(c) = self.terrain.cell(w.0, w.1) {
+            self.terrain.prefetch_window(c);
+        }
+        self.feet.prefetch(nk);
+        self.index.prefetch(nk.state(i as u8));
     }
 
     fn try_step(&mut self, e: &Expansion, i: usize, step_change: bool, out: &mut Vec<Edge>) -> bool {
@@ -1279,10 +1369,7 @@ impl<'a> Graph<'a> {
 
     /// Bytes held by the graph's nodes and indexes (approximate: capacities times entry sizes).
     pub fn memory_bytes(&self) -> usize {
-        self.nodes.bytes()
-            + self.index.slots.len() * 4
-            + self.feet.capacity() * (std::mem::size_of::<(u64, u32)>() + 1)
-            + self.offers.bytes()
+        self.nodes.bytes() + self.index.slots.len() * 4 + self.feet.bytes() + self.offers.bytes()
     }
 }
 
@@ -1340,7 +1427,7 @@ fn goal_shot(
     graph: &mut Graph,
     id: u32,
     eps: f64,
-    open: &mut BinaryHeap<Reverse<(u32, u32, u32)>>,
+    open: &mut OpenList,
     incons: &mut Vec<(u32, u32)>,
     succ: &mut Vec<Edge>,
 ) -> Option<(u32, u32)> {
@@ -1376,7 +1463,7 @@ fn goal_shot(
                 let g = graph.settle(s);
                 h = graph.h_of(s);
                 if g != UNREACHED {
-                    push_open(open, Reverse((f_key(g, h, eps), h, s)));
+                    open.push((f_key(g, h, eps), h, s));
                 }
             }
         }
@@ -1388,7 +1475,7 @@ fn goal_shot(
             if sn.closed() {
                 incons.push((s, h));
             } else {
-                push_open(open, Reverse((f_key(ng, h, eps), h, s)));
+                open.push((f_key(ng, h, eps), h, s));
             }
         }
         if graph.nodes[s as usize].goal() {
@@ -1398,17 +1485,6 @@ fn goal_shot(
         cur = s;
     }
     None
-}
-
-/// Push onto OPEN, growing it by a quarter rather than doubling: OPEN is the largest buffer
-/// of a long search, and a doubling leaves up to half of it unused (and both buffers alive
-/// while it moves).
-#[inline]
-fn push_open(open: &mut BinaryHeap<Reverse<(u32, u32, u32)>>, entry: Reverse<(u32, u32, u32)>) {
-    if open.len() == open.capacity() {
-        open.reserve_exact(open.len() / 4 + 1024);
-    }
-    open.push(entry);
 }
 
 /// The priority `g + ⌊ε·h⌋` of ARA*.
@@ -1498,13 +1574,7 @@ pub struct HandOver {
 /// Pushes the states `entries` (node, h) into OPEN keyed for `eps`, each once, with h recomputed
 /// when `fresh_h` (the heuristic changed); closed states (stale entries) and states whose
 /// pending edge was blocked are left out.
-fn refill_open(
-    graph: &Graph,
-    open: &mut BinaryHeap<Reverse<(u32, u32, u32)>>,
-    mut entries: Vec<(u32, u32)>,
-    eps: f64,
-    fresh_h: bool,
-) {
+fn refill_open(graph: &Graph, open: &mut OpenList, mut entries: Vec<(u32, u32)>, eps: f64, fresh_h: bool) {
     entries.sort_unstable();
     entries.dedup_by_key(|e| e.0);
     for (id, h) in entries {
@@ -1514,7 +1584,7 @@ fn refill_open(
         }
         let h = if fresh_h { graph.h_of(id) } else { h };
         if h != UNREACHED {
-            push_open(open, Reverse((f_key(n.g, h, eps), h, id)));
+            open.push((f_key(n.g, h, eps), h, id));
         }
     }
 }
@@ -1567,7 +1637,7 @@ pub fn ara_star_with_hand_over(
     // handed `minimum` over after 6 k expansions instead of 3 k; over 30 seeds the first plans
     // under auto came after a median of 20.7 k → 17.9 k expansions there, narrow 15.8 k → 13.8 k).
     let min_progress = opts.costs.step / 5;
-    let mut open: BinaryHeap<Reverse<(u32, u32, u32)>> = BinaryHeap::new();
+    let mut open = OpenList::default();
     // INCONS: (node, h) of states improved after they were closed in this round.
     let mut incons: Vec<(u32, u32)> = Vec::new();
     let mut succ = Vec::with_capacity(32);
@@ -1582,7 +1652,7 @@ pub fn ara_star_with_hand_over(
         graph.nodes[r as usize].g = 0;
         let h = graph.h_of(r);
         if h != UNREACHED {
-            push_open(&mut open, Reverse((key(0, h, eps), h, r)));
+            open.push((key(0, h, eps), h, r));
         }
     }
     // The hand-over's plan cost, held back until the round it happened in has a plan of A*'s
@@ -1593,7 +1663,7 @@ pub fn ara_star_with_hand_over(
     'outer: loop {
         // improve_path with the current ε
         loop {
-            let Some(&Reverse((fk, h, id))) = open.peek() else {
+            let Some(&(fk, h, id)) = open.peek() else {
                 take_incumbent(&mut handed, &mut goal_g, &mut best_goal);
                 stop = if goal_g != UNREACHED { Stop::Optimal } else { Stop::Exhausted };
                 break 'outer;
@@ -1615,7 +1685,7 @@ pub fn ara_star_with_hand_over(
             if graph.nodes[id as usize].pending() && !graph.confirm(id) {
                 let g = graph.nodes[id as usize].g;
                 if g != UNREACHED {
-                    push_open(&mut open, Reverse((key(g, h, eps), h, id))); // the next offer, pending
+                    open.push((key(g, h, eps), h, id)); // the next offer, pending
                 }
                 continue;
             }
@@ -1646,7 +1716,7 @@ pub fn ara_star_with_hand_over(
                 && graph.in_clear_area(&graph.hold(closest))
             {
                 graph.open_floor_on = true;
-                let entries = open.drain().map(|Reverse((_, h, id))| (id, h)).collect();
+                let entries = open.drain().map(|(_, h, id)| (id, h)).collect();
                 refill_open(graph, &mut open, entries, eps, true);
                 closest_h = graph.h_of(closest);
                 progress_h = UNREACHED;
@@ -1683,7 +1753,7 @@ pub fn ara_star_with_hand_over(
             graph.successors(id, &mut succ);
             while let Some(s) = graph.repush.pop() {
                 let (g, h) = (graph.nodes[s as usize].g, graph.h_of(s));
-                push_open(&mut open, Reverse((key(g, h, eps), h, s)));
+                open.push((key(g, h, eps), h, s));
             }
             for &Edge { to: s, cost: c, h: sh, unchecked } in &succ {
                 let ng = g.saturating_add(c);
@@ -1705,7 +1775,7 @@ pub fn ara_star_with_hand_over(
                     if sn.closed() {
                         incons.push((s, sh));
                     } else {
-                        push_open(&mut open, Reverse((key(ng, sh, eps), sh, s)));
+                        open.push((key(ng, sh, eps), sh, s));
                     }
                 }
             }
@@ -1732,7 +1802,7 @@ pub fn ara_star_with_hand_over(
         for i in 0..graph.nodes.len() {
             graph.nodes[i].set_closed(false);
         }
-        let mut entries: Vec<(u32, u32)> = open.drain().map(|Reverse((_, h, id))| (id, h)).collect();
+        let mut entries: Vec<(u32, u32)> = open.drain().map(|(_, h, id)| (id, h)).collect();
         entries.append(&mut incons);
         // The approach table joins the heuristic once there is a plan to improve: its sharp
         // rise at the table's edge draws a strongly weighted first search along that edge
@@ -1758,7 +1828,7 @@ pub fn ara_star_with_hand_over(
         (true, _) => {
             let lower = open
                 .iter()
-                .map(|Reverse((_, h, id))| (*id, *h))
+                .map(|&(_, h, id)| (id, h))
                 .chain(incons.iter().copied())
                 .map(|(id, h)| (id, if guided { graph.h_of(id) } else { h }))
                 .map(|(id, h)| graph.nodes[id as usize].g as u64 + h as u64)

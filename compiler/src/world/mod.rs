@@ -190,3 +190,18 @@ fn too_large(decl: &MapDecl, cells: f64) -> Diagnostic {
 pub fn mm(z: f64) -> i16 {
     (z * 1000.0).round().clamp(-32_000.0, 32_000.0) as i16
 }
+
+/// Asks the CPU to start loading the cache line holding `value` (a hint: nothing changes but
+/// when the line arrives). The search looks up tables far larger than the caches, a few lines
+/// per successor; started together, those loads overlap instead of waiting one after another.
+#[inline(always)]
+#[allow(unsafe_code)]
+pub fn prefetch<T>(value: &T) {
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: a prefetch only hints at an address, here of a live reference; it never faults.
+    unsafe {
+        std::arch::x86_64::_mm_prefetch(value as *const T as *const i8, std::arch::x86_64::_MM_HINT_T0);
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = value;
+}

@@ -118,6 +118,15 @@ impl<'m> Terrain<'m> {
         self.map.cell_of(x, y).map(|(ix, iy)| iy * self.map.nx + ix)
     }
 
+    /// Starts loading cell `cell`'s terrain window (see [`super::prefetch`]).
+    #[inline]
+    pub fn prefetch_window(&self, cell: usize) {
+        if let (Some(lo), Some(hi)) = (self.win_lo.get(cell), self.win_hi.get(cell)) {
+            super::prefetch(lo);
+            super::prefetch(hi);
+        }
+    }
+
     /// [`Terrain::flat_window`] at the point of [`Terrain::cell`] `cell`.
     #[inline]
     pub fn flat_window_at(&self, cell: Option<usize>) -> Option<i16> {
