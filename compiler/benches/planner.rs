@@ -5,8 +5,9 @@
 //! deadline 2 s) and the median of `RUNS` runs; memory is the peak of heap bytes allocated during
 //! a run (a counting global allocator), with the per-map precomputation reported apart.
 //! `first exp` is the expansion count at the first plan (deterministic, unlike the times on a
-//! shared machine). The A* scenarios run the anytime search for the whole 2 s, so their
-//! expansions and peak memory grow with the machine's speed.
+//! shared machine). The A* scenarios run the anytime search for the whole 2 s or until the
+//! search's memory budget (`PlanOptions::max_search_bytes`, 40 MB), so their expansions grow
+//! with the machine's speed up to that budget.
 
 // The counting allocator must implement the unsafe `GlobalAlloc` trait.
 #![allow(unsafe_code)]
@@ -49,13 +50,22 @@ const RUNS: usize = 3;
 
 /// `PLANNER_RUNS` (runs per row), `PLANNER_ONLY` (comma-separated row-name prefixes; the seed
 /// rows are "narrow seeds" and "minimum seeds"), `PLANNER_DEADLINE` (s) and `PLANNER_SEEDS`
-/// narrow the table down for profiling.
+/// narrow the table down for profiling; `PLANNER_MAX_MB` sets the search's memory budget (0:
+/// none, to run on to ε = 1).
 fn env_runs() -> usize {
     std::env::var("PLANNER_RUNS").ok().and_then(|v| v.parse().ok()).unwrap_or(RUNS).max(1)
 }
 
 fn env_deadline() -> f64 {
     std::env::var("PLANNER_DEADLINE").ok().and_then(|v| v.parse().ok()).unwrap_or(2.0)
+}
+
+fn env_max_search_bytes() -> usize {
+    match std::env::var("PLANNER_MAX_MB").ok().and_then(|v| v.parse::<f64>().ok()) {
+        Some(mb) if mb > 0.0 => (mb * 1e6) as usize,
+        Some(_) => usize::MAX,
+        None => PlanOptions::default().max_search_bytes,
+    }
 }
 
 fn selected(name: &str) -> bool {
@@ -110,7 +120,8 @@ fn run(
 ) -> (Vec<Row>, f64, usize) {
     let params = FootstepParams::default();
     let model = TransitionModel::stdlib("thbip2").unwrap();
-    let options = PlanOptions { budget: Budget::WallClock, ..PlanOptions::default() };
+    let options =
+        PlanOptions { budget: Budget::WallClock, max_search_bytes: env_max_search_bytes(), ..PlanOptions::default() };
     let base = reset_peak();
     let t = Instant::now();
     let terrain = planning_terrain(map, &params);

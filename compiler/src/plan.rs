@@ -60,6 +60,9 @@ pub struct NavigationReport {
     /// Swings of this statement's earlier plans that the gait could not walk, which this plan
     /// leaves out ([`AvoidedStep`]).
     pub avoided: usize,
+    /// The search ended at its memory budget ([`crate::footstep::PlanOptions::max_search_bytes`])
+    /// before its deadline.
+    pub memory_capped: bool,
 }
 
 /// A swing the gait could not walk: the foot leaving `from` while the other foot stands on

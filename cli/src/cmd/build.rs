@@ -134,9 +134,10 @@ pub fn report_text(
             0 => String::new(),
             k => format!(", without {k} swing(s) the gait could not walk"),
         };
+        let capped = if n.memory_capped { ", ended at the search's memory budget" } else { "" };
         let _ = writeln!(
             s,
-            "  navigate {}:{line}:{col}: {}, {eps}, {} expansions, {} steps, cost {:.0}, {:.0} ms{avoided}",
+            "  navigate {}:{line}:{col}: {}, {eps}, {} expansions, {} steps, cost {:.0}, {:.0} ms{avoided}{capped}",
             db.file(span.file).name,
             n.planner,
             n.expansions,

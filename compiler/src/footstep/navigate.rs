@@ -110,6 +110,7 @@ pub fn navigate(
             steps: 0,
             cost: 0.0,
             avoided: options.avoid.iter().filter(|a| a.statement == statement).count(),
+            memory_capped: false,
         },
         first_solution: None,
         optimal_at: None,
@@ -267,6 +268,7 @@ pub fn navigate(
             out.report.epsilon = (out.report.epsilon * out.report.cost / searched).max(1.0);
         }
     }
+    out.report.memory_capped = stop == Stop::Memory;
     out.memory_bytes = graph.memory_bytes() + heuristic.memory_bytes();
     let every = (graph.nodes.len() / 4000).max(1);
     out.explored = (0..graph.nodes.len() as u32).step_by(every).map(|id| graph.hold(id)).map(|h| [h.x, h.y]).collect();
@@ -295,13 +297,24 @@ pub fn navigate(
         };
         let diag = match (definite, stop) {
             (Some(d), _) => d,
-            (None, Stop::Budget | Stop::Stagnated | Stop::Optimal) => {
+            (None, Stop::Budget | Stop::Memory | Stop::Stagnated | Stop::Optimal) => {
                 let end = out.stuck.unwrap_or([mid.0, mid.1]);
                 let left_m = (end[0] - goal.x).hypot(end[1] - goal.y);
+                let (what, help) = if stop == Stop::Memory {
+                    (
+                        format!("search memory budget ({:.1} MB) reached", options.max_search_bytes as f64 / 1e6),
+                        "split the route with intermediate goals, or try `planner rrt`",
+                    )
+                } else {
+                    (
+                        "deadline reached".to_string(),
+                        "raise the deadline, try `planner rrt`, or split the route with intermediate goals",
+                    )
+                };
                 Diagnostic::error(
                     "E0407",
                     format!(
-                        "deadline reached after {} footsteps expanded: partial plan of {} steps ends {:.2} m from the goal",
+                        "{what} after {} footsteps expanded: partial plan of {} steps ends {:.2} m from the goal",
                         out.report.expansions,
                         partial.len(),
                         left_m
@@ -309,7 +322,7 @@ pub fn navigate(
                     span,
                     format!("planning deadline {:.0} ms", deadline * 1000.0),
                 )
-                .with_help("raise the deadline, try `planner rrt`, or split the route with intermediate goals")
+                .with_help(help)
             }
             (None, Stop::Exhausted) => diagnose::exhausted(
                 terrain,

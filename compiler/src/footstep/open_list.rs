@@ -80,6 +80,11 @@ impl OpenList {
         Some(top)
     }
 
+    /// Bytes held (the buffer's capacity).
+    pub fn bytes(&self) -> usize {
+        self.heap.capacity() * std::mem::size_of::<Entry>()
+    }
+
     /// Every entry, in no particular order.
     pub fn iter(&self) -> impl Iterator<Item = &Entry> {
         self.heap.iter()

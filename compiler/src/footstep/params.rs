@@ -202,6 +202,11 @@ pub struct PlanOptions {
     pub budget: Budget,
     /// Hard cap on expansions per navigate, whatever the deadline.
     pub max_expansions: u64,
+    /// Hard cap on a search's memory (its graph and OPEN, bytes), whatever the deadline: the
+    /// search then ends as when its budget runs out, with the best plan so far and its ε bound.
+    /// At the default budget rate a navigate reaches the default after about 450 k expansions
+    /// (4.5 s of deadline); the whole planner then stays within 64 MB on a 5 m map.
+    pub max_search_bytes: usize,
     /// ε of the first (weighted) A* search; improved toward 1.
     pub initial_epsilon: f64,
     /// ε is lowered by this much per improvement round (and snaps to 1 at the end).
@@ -245,6 +250,7 @@ impl Default for PlanOptions {
             default_deadline: 1.0,
             budget: Budget::Expansions { rate: 100_000.0, wall_factor: f64::INFINITY },
             max_expansions: 2_000_000,
+            max_search_bytes: 40_000_000,
             initial_epsilon: 3.0,
             epsilon_step: 0.5,
             goal_tolerance: 0.04,

@@ -1533,6 +1533,8 @@ pub enum Stop {
     Optimal,
     /// The budget ran out (the best plan so far, if any, is returned).
     Budget,
+    /// The search's memory reached [`PlanOptions::max_search_bytes`] (as [`Stop::Budget`]).
+    Memory,
     /// No state is left to expand: no plan exists under the model.
     Exhausted,
     /// No progress for the stagnation window (auto hands over to RRT).
@@ -1678,6 +1680,10 @@ pub fn ara_star_with_hand_over(
             }
             if limits.out_of_budget(graph.expansions) {
                 stop = Stop::Budget;
+                break 'outer;
+            }
+            if graph.expansions.is_multiple_of(64) && graph.memory_bytes() + open.bytes() > opts.max_search_bytes {
+                stop = Stop::Memory;
                 break 'outer;
             }
             // Reached over an edge whose swing was left for now: check it. Blocked, the state
