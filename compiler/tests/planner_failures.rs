@@ -24,6 +24,13 @@ fn run(features: Vec<Feature>, start: Pose2, motions: Vec<Motion>) -> PlanOutcom
     )
 }
 
+/// Plans `motions` from [`START`] on the bench scenario `name`.
+fn on_scenario(name: &str, motions: Vec<Motion>, options: &PlanOptions) -> PlanOutcome {
+    let decl = scenario(name).unwrap();
+    let map = GridMap::from_decl(&decl, &|p| std::fs::read(p)).unwrap();
+    plan_mission_detailed(&mission(Some(decl), START, motions), &map, &FootstepParams::default(), options)
+}
+
 fn code(out: &PlanOutcome) -> &'static str {
     out.diagnostics.first().map(|d| d.code).unwrap_or("none")
 }
@@ -88,11 +95,8 @@ fn deadline_returns_the_partial_plan() {
 #[test]
 fn a_long_deadline_ends_at_the_search_memory_budget_with_the_best_plan() {
     // 20 s of deadline is a budget of 2 M expansions; 4 MB of search memory lasts far fewer.
-    let decl = scenario("strips").unwrap();
-    let map = GridMap::from_decl(&decl, &|p| std::fs::read(p)).unwrap();
-    let m = mission(Some(decl), START, vec![nav(GOAL, PlannerChoice::AStar, 20.0)]);
     let options = PlanOptions { max_search_bytes: 4_000_000, ..PlanOptions::default() };
-    let out = plan_mission_detailed(&m, &map, &FootstepParams::default(), &options);
+    let out = on_scenario("strips", vec![nav(GOAL, PlannerChoice::AStar, 20.0)], &options);
     assert!(out.diagnostics.is_empty(), "{:?}", out.diagnostics);
     let capped = &out.navigations[0].1;
     assert!(capped.report.memory_capped, "{:?}", capped.report);
@@ -100,18 +104,14 @@ fn a_long_deadline_ends_at_the_search_memory_budget_with_the_best_plan() {
     // Checked every 64 expansions: the graph may pass the budget by what those added.
     assert!(capped.memory_bytes < 5_000_000, "{} bytes", capped.memory_bytes);
     // The default budget leaves a navigate with the default deadline alone.
-    let m = mission(Some(scenario("strips").unwrap()), START, vec![nav(GOAL, PlannerChoice::AStar, 1.0)]);
-    let out = plan_mission_detailed(&m, &map, &FootstepParams::default(), &PlanOptions::default());
+    let out = on_scenario("strips", vec![nav(GOAL, PlannerChoice::AStar, 1.0)], &PlanOptions::default());
     assert!(!out.navigations[0].1.report.memory_capped && out.navigations[0].1.report.expansions >= 100_000);
 }
 
 #[test]
 fn a_memory_budget_spent_before_any_plan_says_so() {
-    let decl = scenario("strips").unwrap();
-    let map = GridMap::from_decl(&decl, &|p| std::fs::read(p)).unwrap();
-    let m = mission(Some(decl), START, vec![nav(GOAL, PlannerChoice::AStar, 1.0)]);
     let options = PlanOptions { max_search_bytes: 1, ..PlanOptions::default() };
-    let out = plan_mission_detailed(&m, &map, &FootstepParams::default(), &options);
+    let out = on_scenario("strips", vec![nav(GOAL, PlannerChoice::AStar, 1.0)], &options);
     assert_eq!(code(&out), "E0407", "{:?}", out.diagnostics);
     let d = &out.diagnostics[0];
     assert!(d.message.starts_with("search memory budget (0.0 MB) reached after 0 footsteps"), "{}", d.message);
