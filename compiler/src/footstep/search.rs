@@ -467,6 +467,17 @@ struct Heading {
     by_turn: u64,
 }
 
+/// Where a placement puts the foot down ([`Graph::landing`]).
+#[derive(Clone, Copy)]
+struct Landing {
+    key: FootKey,
+    /// World pose `(x, y, yaw)`.
+    w: (f64, f64, f64),
+    cell: Option<usize>,
+    /// Heading bins turned.
+    dk: i32,
+}
+
 /// What every candidate step of one expansion shares.
 struct Expansion {
     /// The support foot `F`, its world foothold and height (mm), and its node's `g`.
@@ -500,6 +511,8 @@ pub struct Graph<'a> {
     index: StateIndex,
     /// Foothold validity by foot key, for the footholds the terrain windows could not decide.
     feet: FootholdCache,
+    /// Scratch of [`Graph::expand`]: one level's landings.
+    landings: Vec<Option<Landing>>,
     /// `[side][heading][placement]`: the two soles keep their gap.
     apart: Vec<bool>,
     /// The start foot `G` of each root family, and the root support's height (mm).
@@ -694,6 +707,7 @@ impl<'a> Graph<'a> {
             nodes: Nodes::default(),
             index: StateIndex::default(),
             feet: FootholdCache::default(),
+            landings: Vec::new(),
             apart,
             root_other: Vec::new(),
             root_z: Vec::new(),
@@ -743,6 +757,7 @@ impl<'a> Graph<'a> {
             nodes: Nodes::default(),
             index: StateIndex::default(),
             feet: FootholdCache::default(),
+            landings: Vec::new(),
             apart: self.apart.clone(),
             root_other: Vec::new(),
             root_z: Vec::new(),
@@ -1095,17 +1110,31 @@ impl<'a> Graph<'a> {
         };
         let (mut tried, mut valid) = (0usize, 0usize);
         let mut start = 0usize;
+        let mut landings = std::mem::take(&mut self.landings);
         for level in 0..4 {
             let end = self.model.set_end[level];
-            for i in start..end {
-                self.prefetch_step(&e, i, false);
+            // The level's landings first, starting the loads their tries will wait on (terrain
+            // window, foothold-cache slot, state-index slot), then the nodes those slots name:
+            // started together, the loads overlap instead of arriving one after another.
+            landings.clear();
+            landings.extend((start..end).map(|i| self.landing(&e, i)));
+            for (i, l) in (start..end).zip(&landings) {
+                if let Some(l) = l {
+                    if let Some(c) = l.cell {
+                        self.terrain.prefetch_window(c);
+                    }
+                    self.feet.prefetch(l.key);
+                    self.index.prefetch(l.key.state(i as u8));
+                }
             }
-            for i in start..end {
-                self.prefetch_step(&e, i, true);
+            for (i, l) in (start..end).zip(&landings) {
+                if let Some(l) = l {
+                    self.index.prefetch_node(l.key.state(i as u8), &self.nodes);
+                }
             }
-            for i in start..end {
+            for (i, &l) in (start..end).zip(&landings) {
                 tried += 1;
-                if self.try_step(&e, i, false, out) {
+                if self.try_step(&e, i, l, false, out) {
                     valid += 1;
                 }
             }
@@ -1114,54 +1143,48 @@ impl<'a> Graph<'a> {
                 break;
             }
         }
+        self.landings = landings;
         if !clear_area {
             for i in self.model.set_end[3]..self.model.placements.len() {
-                self.try_step(&e, i, true, out);
+                let l = self.landing(&e, i);
+                self.try_step(&e, i, l, true, out);
             }
         }
     }
 
-    /// Starts the loads `try_step(e, i)` will wait on: the landing cell's terrain window, its
-    /// foothold cache slot and the successor's state-index slot; with `node`, the node that slot
-    /// names (after a first call has brought the slot in).
+    /// Where placement `i` of expansion `e` puts the foot down: `None` if the feet would overlap
+    /// there (checked first by [`Graph::try_step`]) or it leaves the lattice's range.
     #[inline]
-    fn prefetch_step(&self, e: &Expansion, i: usize, node: bool) {
+    fn landing(&self, e: &Expansion, i: usize) -> Option<Landing> {
+        if !self.apart[e.row + i] {
+            return None;
+        }
         let f = e.f;
-        let bins = self.model.heading_bins as i32;
         let (dx, dy) = self.model.offset(e.placing_left, f.k() as u32, i);
         let dk = self.model.yaw_bins(e.placing_left, i);
-        let nk = (f.k() as i32 + dk).rem_euclid(bins) as u16;
-        let Some(nk) = FootKey::new(f.family(), f.ix() + dx, f.iy() + dy, nk, e.placing_left) else {
-            return;
-        };
-        if node {
-            self.index.prefetch_node(nk.state(i as u8), &self.nodes);
-            return;
-        }
-        let w = self.world(nk);
-        if let Some(c) = self.terrain.cell(w.0, w.1) {
-            self.terrain.prefetch_window(c);
-        }
-        self.feet.prefetch(nk);
-        self.index.prefetch(nk.state(i as u8));
+        let k = (f.k() as i32 + dk).rem_euclid(self.model.heading_bins as i32) as u16;
+        let key = FootKey::new(f.family(), f.ix() + dx, f.iy() + dy, k, e.placing_left)?;
+        let w = self.world(key);
+        Some(Landing { key, w, cell: self.terrain.cell(w.0, w.1), dk })
     }
 
-    fn try_step(&mut self, e: &Expansion, i: usize, step_change: bool, out: &mut Vec<Edge>) -> bool {
-        let f = e.f;
-        let bins = self.model.heading_bins as i32;
+    /// Tries placement `i` of expansion `e`, landing at `landing` ([`Graph::landing`]).
+    fn try_step(
+        &mut self,
+        e: &Expansion,
+        i: usize,
+        landing: Option<Landing>,
+        step_change: bool,
+        out: &mut Vec<Edge>,
+    ) -> bool {
         if !self.apart[e.row + i] {
             self.rejects.add(Reject::FeetOverlap);
             return false;
         }
-        let (dx, dy) = self.model.offset(e.placing_left, f.k() as u32, i);
-        let dk = self.model.yaw_bins(e.placing_left, i);
-        let nk = (f.k() as i32 + dk).rem_euclid(bins) as u16;
-        let Some(nk) = FootKey::new(f.family(), f.ix() + dx, f.iy() + dy, nk, e.placing_left) else {
+        let Some(Landing { key: nk, w, cell, dk }) = landing else {
             self.rejects.add(Reject::OffMap { x: e.support.x, y: e.support.y });
             return false;
         };
-        let w = self.world(nk);
-        let cell = self.terrain.cell(w.0, w.1);
         let z = match self.foothold(nk, w, cell) {
             Ok(z) => z,
             Err(kind) => {
