@@ -310,16 +310,18 @@ impl StateIndex {
 }
 
 /// Foot key → foothold result (`Ok(z)`, or the kind of rejection, [`reject_kind`]) of the
-/// footholds the terrain windows could not decide. Open addressing over 8-byte slots (load ≤
-/// 1/2) holding the 52-bit key and a 12-bit result code: a rejection's kind, or an index into
-/// the support heights met so far (a map has few; beyond [`MAX_HEIGHTS`] a result is simply
-/// not kept, and the check runs again). The slots are plain memory so that
+/// footholds the terrain windows could not decide; every valid support that is not on a flat
+/// window is in it ([`Graph::z_at`] reads its height here). Open addressing over 8-byte slots
+/// (load ≤ 1/2) holding the 52-bit key and a 12-bit result code: a rejection's kind, or an index
+/// into the support heights met so far (a map has few; a height beyond [`MAX_HEIGHTS`] of them,
+/// on a finely sloped height map, waits in `overflow`). The slots are plain memory so that
 /// [`FootholdCache::prefetch`] can start a lookup's one cache-line load early.
 #[derive(Default)]
 struct FootholdCache {
     slots: Vec<u64>,
     len: usize,
     heights: Vec<i16>,
+    overflow: std::collections::HashMap<u64, i16>,
 }
 
 /// A free slot (no key and code make it: codes stop below 0xfff).
@@ -327,7 +329,9 @@ const NO_FOOT: u64 = u64::MAX;
 const KEY_BITS: u32 = 52;
 /// Codes below it are rejection kinds.
 const FIRST_HEIGHT_CODE: u64 = 8;
-const MAX_HEIGHTS: usize = 0xfff - FIRST_HEIGHT_CODE as usize;
+/// The height is in `overflow`.
+const OVERFLOW_CODE: u64 = 0xffe;
+const MAX_HEIGHTS: usize = (OVERFLOW_CODE - FIRST_HEIGHT_CODE) as usize;
 
 impl FootholdCache {
     #[inline]
@@ -350,11 +354,10 @@ impl FootholdCache {
                 return None;
             }
             if s & ((1 << KEY_BITS) - 1) == key.0 {
-                let code = s >> KEY_BITS;
-                return Some(if code < FIRST_HEIGHT_CODE {
-                    Err(code as usize)
-                } else {
-                    Ok(self.heights[(code - FIRST_HEIGHT_CODE) as usize])
+                return Some(match s >> KEY_BITS {
+                    code if code < FIRST_HEIGHT_CODE => Err(code as usize),
+                    OVERFLOW_CODE => Ok(self.overflow[&key.0]),
+                    code => Ok(self.heights[(code - FIRST_HEIGHT_CODE) as usize]),
                 });
             }
             i = (i + 1) & mask;
@@ -364,14 +367,20 @@ impl FootholdCache {
     /// Records the result for a key not in the cache.
     fn insert(&mut self, key: FootKey, result: Result<i16, usize>) {
         let code = match result {
-            Err(kind) => kind as u64,
+            Err(kind) => {
+                debug_assert!((kind as u64) < FIRST_HEIGHT_CODE, "rejection kind {kind} has no code");
+                kind as u64
+            }
             Ok(z) => match self.heights.iter().position(|&h| h == z) {
                 Some(i) => FIRST_HEIGHT_CODE + i as u64,
                 None if self.heights.len() < MAX_HEIGHTS => {
                     self.heights.push(z);
                     FIRST_HEIGHT_CODE + self.heights.len() as u64 - 1
                 }
-                None => return,
+                None => {
+                    self.overflow.insert(key.0, z);
+                    OVERFLOW_CODE
+                }
             },
         };
         if (self.len + 1) * 2 > self.slots.len() {
@@ -395,7 +404,7 @@ impl FootholdCache {
     }
 
     fn bytes(&self) -> usize {
-        self.slots.len() * 8 + self.heights.len() * 2
+        self.slots.len() * 8 + self.heights.len() * 2 + self.overflow.capacity() * 16
     }
 }
 
@@ -1870,4 +1879,26 @@ pub fn ara_star_with_hand_over(
         optimal_at = Some((graph.expansions, t0.elapsed().as_secs_f64()));
     }
     SearchResult { goal: best_goal, goal_cost: goal_g, epsilon, first_solution, optimal_at, stop, closest }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every result reads back, through the table's growth and past the heights with a code.
+    #[test]
+    fn the_foothold_cache_returns_what_it_was_given() {
+        let mut cache = FootholdCache::default();
+        let key = |i: i32| FootKey::new((i % 3) as u8, i % 700 - 350, i / 700, (i % 32) as u16, i % 2 == 0).unwrap();
+        let result = |i: i32| if i % 5 == 0 { Err((i % 8) as usize) } else { Ok((i % 9_000 - 4_500) as i16) };
+        for i in 0..20_000 {
+            assert_eq!(cache.get(key(i)), None);
+            cache.insert(key(i), result(i));
+        }
+        assert!(cache.heights.len() == MAX_HEIGHTS && !cache.overflow.is_empty());
+        for i in 0..20_000 {
+            assert_eq!(cache.get(key(i)), Some(result(i)), "entry {i}");
+        }
+        assert!(cache.bytes() >= 40_000 * 8);
+    }
 }
