@@ -204,8 +204,8 @@ pub struct PlanOptions {
     pub max_expansions: u64,
     /// Hard cap on a search's memory (its graph and OPEN, bytes), whatever the deadline: the
     /// search then ends as when its budget runs out, with the best plan so far and its ε bound.
-    /// At the default budget rate a navigate reaches the default after about 450 k expansions
-    /// (4.5 s of deadline); the whole planner then stays within 64 MB on a 5 m map.
+    /// On the 5 m bench maps the default lasts 290–560 k expansions (3–5.5 s of deadline at the
+    /// default budget rate); the whole planner then stays within 64 MB there.
     pub max_search_bytes: usize,
     /// ε of the first (weighted) A* search; improved toward 1.
     pub initial_epsilon: f64,
