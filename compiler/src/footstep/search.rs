@@ -253,16 +253,21 @@ impl StateIndex {
     fn home(key: u64, mask: usize) -> usize {
         (key.wrapping_mul(0x9e37_79b9_7f4a_7c15) >> (mask as u64).leading_zeros()) as usize
     }
+    /// `key`'s home slot (none while the index is empty).
+    #[inline]
+    fn home_slot(&self, key: u64) -> Option<&u32> {
+        (!self.slots.is_empty()).then(|| &self.slots[StateIndex::home(key, self.slots.len() - 1)])
+    }
     #[inline]
     fn prefetch(&self, key: u64) {
-        if !self.slots.is_empty() {
-            crate::world::prefetch(&self.slots[StateIndex::home(key, self.slots.len() - 1)]);
+        if let Some(slot) = self.home_slot(key) {
+            crate::world::prefetch(slot);
         }
     }
     /// Prefetches the node in `key`'s home slot.
     #[inline]
     fn prefetch_node(&self, key: u64, nodes: &Nodes) {
-        if let Some(&s) = self.slots.get(StateIndex::home(key, self.slots.len().wrapping_sub(1)))
+        if let Some(&s) = self.home_slot(key)
             && s != NONE
         {
             crate::world::prefetch(&nodes[s as usize]);
@@ -327,6 +332,7 @@ struct FootholdCache {
 /// A free slot (no key and code make it: codes stop below 0xfff).
 const NO_FOOT: u64 = u64::MAX;
 const KEY_BITS: u32 = 52;
+const KEY_MASK: u64 = (1 << KEY_BITS) - 1;
 /// Codes below it are rejection kinds.
 const FIRST_HEIGHT_CODE: u64 = 8;
 /// The height is in `overflow`.
@@ -353,7 +359,7 @@ impl FootholdCache {
             if s == NO_FOOT {
                 return None;
             }
-            if s & ((1 << KEY_BITS) - 1) == key.0 {
+            if s & KEY_MASK == key.0 {
                 return Some(match s >> KEY_BITS {
                     code if code < FIRST_HEIGHT_CODE => Err(code as usize),
                     OVERFLOW_CODE => Ok(self.overflow[&key.0]),
@@ -396,7 +402,7 @@ impl FootholdCache {
 
     fn place(&mut self, slot: u64) {
         let mask = self.slots.len() - 1;
-        let mut i = StateIndex::home(slot & ((1 << KEY_BITS) - 1), mask);
+        let mut i = StateIndex::home(slot & KEY_MASK, mask);
         while self.slots[i] != NO_FOOT {
             i = (i + 1) & mask;
         }
