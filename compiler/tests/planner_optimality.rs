@@ -23,7 +23,14 @@ fn stance(p: Pose2) -> [Foothold; 2] {
     })
 }
 
-/// Dijkstra (no heuristic) from both roots; the cheapest goal state's cost.
+/// The cheapest plan of [`exhaustive`]: its cost and, from the root on, each state's lattice
+/// key with its cost so far.
+struct Optimum {
+    cost: u64,
+    path: Vec<(u64, u64)>,
+}
+
+/// Dijkstra (no heuristic) from both roots; the cheapest goal state's cost and path.
 fn exhaustive(
     terrain: &Terrain,
     params: &FootstepParams,
@@ -31,7 +38,7 @@ fn exhaustive(
     options: &PlanOptions,
     start: [Foothold; 2],
     goal: Pose2,
-) -> Option<u64> {
+) -> Option<Optimum> {
     let gf = goal_footholds(model, goal);
     let h = DistanceToGoal::new(
         terrain,
@@ -61,7 +68,17 @@ fn exhaustive(
         }
         dist[id as usize] = d;
         if g.nodes[id as usize].goal() {
-            return Some(d);
+            let mut path = Vec::new();
+            let mut cur = id;
+            loop {
+                path.push((g.nodes[cur as usize].key(), dist[cur as usize]));
+                if roots.contains(&cur) {
+                    break;
+                }
+                cur = g.nodes[cur as usize].parent;
+            }
+            path.reverse();
+            return Some(Optimum { cost: d, path });
         }
         // Every edge checked, independently of the search's deferred swing checks.
         g.all_successors(id, &mut succ);
@@ -78,6 +95,42 @@ fn exhaustive(
         assert!(g.nodes.len() < 6_000_000, "exhaustive search too large");
     }
     None
+}
+
+/// Every state of `optimum`'s path, replayed in a graph with the navigate's heuristic (and the
+/// approach bound, if given), is bounded by what the optimum still pays from it: the heuristic
+/// is admissible along the cheapest plan.
+#[allow(clippy::too_many_arguments)]
+fn assert_admissible_along(
+    terrain: &Terrain,
+    params: &FootstepParams,
+    model: &TransitionModel,
+    options: &PlanOptions,
+    approach: Option<&ApproachTable>,
+    start: [Foothold; 2],
+    goal: Pose2,
+    optimum: &Optimum,
+    case: usize,
+) {
+    let h = goal_heuristic(terrain, params, model, options, goal);
+    let region = Goal { pose: goal, tolerance: options.goal_tolerance, yaw_tolerance: options.goal_yaw_tolerance };
+    let mut g = Graph::new(terrain, params, model, options, &h, region);
+    if let Some(table) = approach {
+        g = g.with_approach(table).with_approach_on();
+    }
+    let roots = [g.add_root(start[1], start[0]).unwrap(), g.add_root(start[0], start[1]).unwrap()];
+    let mut cur = *roots.iter().find(|&&r| g.nodes[r as usize].key() == optimum.path[0].0).expect("the root");
+    let mut succ = Vec::new();
+    for (i, &(key, so_far)) in optimum.path.iter().enumerate() {
+        if i > 0 {
+            g.all_successors(cur, &mut succ);
+            let next = succ.iter().find(|e| g.nodes[e.to as usize].key() == key).expect("the optimum's edge").to;
+            g.nodes[next as usize].parent = cur;
+            cur = next;
+        }
+        let (bound, to_go) = (g.h_of(cur) as u64, optimum.cost - so_far);
+        assert!(bound <= to_go, "case {case}, state {i}: h {bound} above the {to_go} the optimum still pays");
+    }
 }
 
 /// The planner's terrain precomputation of `map`, as `navigate`'s callers make it.
@@ -116,6 +169,13 @@ fn astar_at_epsilon_one_matches_exhaustive_search() {
             a,
             Pose2 { x: 0.52, y: 0.4, yaw: 0.0 },
         ),
+        // Over a strip, far enough for long strides (their stride cost) and short ones (a
+        // swing after a short placement still pays the whole step cost): the stride bound.
+        (
+            vec![FeatureKind::Strip { center: [0.5, 0.4], size: [0.04, 0.6], yaw: 0.0, height: 0.02 }],
+            Pose2 { x: 0.25, y: 0.4, yaw: 0.0 },
+            Pose2 { x: 0.82, y: 0.4, yaw: 0.0 },
+        ),
         // A wall 2 cm beside the left sole's clearance band: the heuristic keeps ankles the
         // swing corridor's half-width from it and must still never over-estimate.
         (
@@ -131,13 +191,20 @@ fn astar_at_epsilon_one_matches_exhaustive_search() {
         (vec![], c, Pose2 { x: 0.25, y: 0.25, yaw: std::f64::consts::FRAC_PI_2 }),
         (vec![], c, Pose2 { x: 0.25, y: 0.27, yaw: -std::f64::consts::FRAC_PI_4 }),
     ];
+    // A straight walk on open floor, where the stride bound is nearly the cost.
+    let open = (vec![], Pose2 { x: 0.2, y: 0.4, yaw: 0.0 }, Pose2 { x: 1.2, y: 0.4, yaw: 0.0 });
     let cases = cases.into_iter().map(|c| (small_map(c.0), c.1, c.2));
+    let cases = cases.chain([open].into_iter().map(|c| (sized_map([1.4, 0.8], c.0), c.1, c.2)));
     let cases = cases.chain(turning.into_iter().map(|c| (sized_map([0.5, 0.5], c.0), c.1, c.2)));
     // The free-space approach bound must keep A* exact too.
     let approach = ApproachTable::for_options(&model, &options);
     for (i, (map, start, goal)) in cases.enumerate() {
         let terrain = terrain_of(&map, &params);
-        let want = exhaustive(&terrain, &params, &model, &options, stance(start), goal).expect("a plan exists");
+        let optimum = exhaustive(&terrain, &params, &model, &options, stance(start), goal).expect("a plan exists");
+        for table in [None, Some(&approach)] {
+            assert_admissible_along(&terrain, &params, &model, &options, table, stance(start), goal, &optimum, i);
+        }
+        let want = optimum.cost;
         let run = |options: &PlanOptions, deadline: f64| {
             let (s, a) = (stance(start), Some(&approach));
             navigate(

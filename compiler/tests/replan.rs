@@ -2,8 +2,8 @@
 //! a long step onto or off a platform, or one the lattice rounds past 0.20 m, can fold or
 //! overstretch a leg (E0501). Where the gait rejects a `navigate`'s swing, `compile` plans again
 //! without it and without every swing that asks more of the legs. Each mission here came from a
-//! random campaign (the first from seed 99's 400 navigations, the only one of them that needed
-//! it): its first plan is rejected, and the mission verifies after planning again.
+//! random campaign (the first from seed 99's 400 navigations, one of the two that needed it):
+//! its first plan is rejected, and the mission verifies after planning again.
 
 use compiler::footstep::{FootstepParams, PlanOptions, plan_mission};
 use compiler::pipeline::{CompileOptions, compile, compile_plan};
@@ -42,11 +42,12 @@ fn check(map: &str, navigate: &str, first_error: &str) -> compiler::pipeline::Co
 }
 
 #[test]
-fn a_step_up_deep_treads_is_planned_again() {
-    // The first plan climbs two 2.5 cm steps of 20 cm treads; a leg cannot reach its foot.
+fn a_step_the_leg_cannot_reach_is_planned_again() {
+    // The first plan has a step the left leg cannot reach at t = 42.4 s (340.1 mm from the
+    // hip, 345 mm of reach: the hip would pitch to 0.50 rad, beyond its limit).
     check(
-        "resolution 1 cm {\n  stairs at (0.89 m, 1.91 m) facing 270 deg steps 2 rise 2.5 cm tread 20 cm\n  box at (3.22 m, 0.67 m) size (0.40 m, 0.30 m) height 50 cm yaw 17 deg\n}",
-        "mission m on arena start (1.10 m, 1.32 m) facing 180 deg {\n  navigate to (0.94 m, 2.97 m) facing 102 deg planner auto deadline 300 ms\n}",
+        "resolution 1 cm {\n  platform at (1.59 m, 0.41 m) size (0.60 m, 0.60 m) height 3.8 cm\n  strip at (2.27 m, 0.72 m) size (0.67 m, 0.05 m) height 0.8 cm\n  stairs at (3.55 m, 1.95 m) facing 90 deg steps 4 rise 5.9 cm tread 16 cm\n}",
+        "mission m on arena start (0.98 m, 1.30 m) facing 180 deg {\n  navigate to (3.12 m, 1.29 m) facing 40 deg planner auto deadline 300 ms\n}",
         "E0501",
     );
 }

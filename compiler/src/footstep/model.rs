@@ -246,6 +246,48 @@ impl TransitionModel {
         }
         best + 2.0 * self.position
     }
+
+    /// Largest swing of two consecutive T_a placements, exact on the lattice (m): the swings of
+    /// the sequences T_a is made for. A longer swing pays the stride cost (the search's edge
+    /// cost), which lets the heuristic charge every metre of swing at the step cost per this
+    /// length.
+    pub fn free_swing(&self) -> f64 {
+        let ta = 0..self.set_end[0];
+        self.longest_swing(ta.clone(), ta)
+    }
+
+    /// Per placement `prev`, the longest swing that can follow it (m, exact on the lattice): the
+    /// foot `prev` put the support down beside swings next by at most this much.
+    pub fn swings_after(&self) -> Vec<f64> {
+        (0..self.placements.len()).map(|p| self.longest_swing(p..p + 1, 0..self.placements.len())).collect()
+    }
+
+    /// The longest swing of a step into the goal stance (the feet-together placement, m).
+    pub fn final_swing(&self) -> f64 {
+        self.longest_swing(0..self.placements.len(), self.together..self.together + 1)
+    }
+
+    /// The longest swing, over both sides and every heading, of a foot G when the support S
+    /// was placed from G with a placement of `prevs` and G then lands with one of `nexts`
+    /// (m, exact: the sum of two lattice offsets).
+    fn longest_swing(&self, prevs: std::ops::Range<usize>, nexts: std::ops::Range<usize>) -> f64 {
+        let bins = self.heading_bins as i32;
+        let mut best = 0i64;
+        for s_left in [true, false] {
+            for k in 0..bins {
+                for prev in prevs.clone() {
+                    let (ax, ay) = self.offset(s_left, k as u32, prev);
+                    let ks = (k + self.yaw_bins(s_left, prev)).rem_euclid(bins) as u32;
+                    for next in nexts.clone() {
+                        let (bx, by) = self.offset(!s_left, ks, next);
+                        let (x, y) = ((ax + bx) as i64, (ay + by) as i64);
+                        best = best.max(x * x + y * y);
+                    }
+                }
+            }
+        }
+        (best as f64).sqrt() * self.position
+    }
 }
 
 /// The dynamic calling of T_a … T_d: the assessment of the reachable area already expanded.
@@ -292,6 +334,21 @@ mod tests {
         assert_eq!(m.offset(true, 0, step), (16, 10));
         assert_eq!(m.offset(true, 8, step), (-10, 16));
         assert_eq!(m.offset(false, 0, step), (16, -10));
+    }
+
+    /// The swings the stride cost and the heuristic's short-swing gain rest on.
+    #[test]
+    fn swing_bounds_follow_the_placements() {
+        let m = TransitionModel::stdlib("thbip2").unwrap();
+        let (free, after, last) = (m.free_swing(), m.swings_after(), m.final_swing());
+        // Two straight 0.16 m steps swing a foot 0.32 m; turned sole frames round to the lattice.
+        assert!((0.32..0.33).contains(&free), "{free}");
+        assert!(free < m.max_swing());
+        // After feet together a swing reaches at most the longest placement (0.20 m forward).
+        let together = after[m.together];
+        assert!((0.20..0.21).contains(&together), "{together}");
+        assert!(after.iter().all(|&a| a <= m.max_swing() + 1e-9));
+        assert!((0.20..0.23).contains(&last) && last < free, "{last}");
     }
 
     #[test]

@@ -6,12 +6,19 @@
 //! a successor exists when the step is valid ([`super::validity`]). Pairs make the search exact:
 //! the swing check of the next step depends on `G`.
 //!
-//! Costs are integers: `step + |N − G|` (mm of swing) `+ turn · |Δheading bins| + height · |Δz|
-//! (cm) + near-obstacle penalty`. The heuristic bounds each foot's remaining swing length by the
-//! goal distance ([`super::heuristic`]), the number of steps by those distances over the longest
-//! swing and by the heading error over the largest turn, and from ARA*'s second round the step
-//! and turn costs also by the free-space approach table ([`super::approach`]), so it never
-//! over-estimates.
+//! Costs are integers: `step + stride + |N − G|` (mm of swing) `+ turn · |Δheading bins| +
+//! height · |Δz| (cm) + near-obstacle penalty`. The stride cost charges a swing longer than two
+//! T_a placements make ([`TransitionModel::free_swing`], 0.326 m) the step cost per free swing
+//! of its excess, so every swing pays at least `step / free swing` per metre in step and stride
+//! costs: T_a's straight walk is the cheapest way per metre, and the escalated sets' long
+//! strides cost no less. The heuristic bounds each foot's remaining swing length by the goal
+//! distance ([`super::heuristic`]); the step and stride costs by the larger of the number of
+//! steps (those distances over the longest swing, the heading error over the largest turn) and
+//! the two feet's distances at that rate per metre, plus the whole step cost a short swing still
+//! pays (the next one, when the placement that put the support down allows only short ones,
+//! [`TransitionModel::swings_after`], and the last, into the goal stance); and from ARA*'s second
+//! round the step and turn costs also by the free-space approach table ([`super::approach`]),
+//! so it never over-estimates.
 //!
 //! The goal region: the last step is the feet-together placement, with the stance midpoint
 //! within `goal_tolerance` of the goal and the heading within `goal_yaw_tolerance`: the plan
@@ -542,6 +549,11 @@ pub struct Graph<'a> {
     sole_radius: f64,
     pub rejects: RejectStats,
     max_swing: f64,
+    /// [`TransitionModel::free_swing`] (m): a longer swing pays the stride cost.
+    free_swing: f64,
+    /// [`TransitionModel::swings_after`] and [`TransitionModel::final_swing`] (m).
+    swings_after: Vec<f64>,
+    final_swing: f64,
     /// The model's largest heading change per step (rad), for the heading guide.
     turn_per_step: f64,
     /// Switch the guided round to the open-floor guide after this many expansions without
@@ -732,6 +744,9 @@ impl<'a> Graph<'a> {
             sole_radius: params.sole_radius(),
             rejects: RejectStats::default(),
             max_swing: model.max_swing(),
+            free_swing: model.free_swing(),
+            swings_after: model.swings_after(),
+            final_swing: model.final_swing(),
             turn_per_step: model.max_turn_bins().max(1) as f64 * model.bin_angle(),
             open_floor_after: None,
             open_floor_on: false,
@@ -782,6 +797,9 @@ impl<'a> Graph<'a> {
             sole_radius: self.sole_radius,
             rejects: RejectStats::default(),
             max_swing: self.max_swing,
+            free_swing: self.free_swing,
+            swings_after: self.swings_after.clone(),
+            final_swing: self.final_swing,
             turn_per_step: self.turn_per_step,
             open_floor_after: None,
             open_floor_on: false,
@@ -977,7 +995,17 @@ impl<'a> Graph<'a> {
         let steps = by_g.max(by_f).max(by_turn).max(1);
         let dist_mm = ((df + dg) * 1000.0).floor().max(0.0) as u64;
         // Steps and turns, and swing length, are separate parts of the cost: each has its bound.
-        let mut steps_turns = steps * c.step as u64 + turn_bins * c.turn as u64;
+        // In step and stride costs every metre either foot still swings pays `rate` (see
+        // `stride_cost`), and a swing shorter than the free swing still pays a whole step: g's
+        // next one, if the placement that put f down allows only short ones, and the last one,
+        // into the goal stance (two swings if at least two steps remain, else one).
+        let rate = self.stride_rate();
+        let short = |longest: f64| rate * (self.free_swing - longest).max(0.0);
+        let next = if prev == ROOT { 0.0 } else { short(self.swings_after[prev as usize]) };
+        let last = short(self.final_swing);
+        let gain = if steps >= 2 { next + last } else { next.max(last) };
+        let by_stride = (rate * (df + dg) + gain - 1e-3).floor().max(0.0) as u64;
+        let mut steps_turns = (steps * c.step as u64).max(by_stride) + turn_bins * c.turn as u64;
         if let Some(t) = self.approach.filter(|_| self.approach_on) {
             steps_turns =
                 steps_turns.max(t.lower_bound(f.x, f.y, f.yaw, f.foot == Foot::Right, self.goal_frame) as u64);
@@ -1343,14 +1371,37 @@ impl<'a> Graph<'a> {
     /// `rise_mm` above it, landing on terrain cell `cell`.
     fn edge_cost(&self, from: &Foothold, to: &Foothold, dk: i32, rise_mm: i32, cell: Option<usize>) -> u32 {
         let c = &self.options.costs;
-        let swing_mm = (dist(to.x - from.x, to.y - from.y) * 1000.0).round() as u32;
+        let swing = dist(to.x - from.x, to.y - from.y);
+        let swing_mm = (swing * 1000.0).round() as u32;
         let clearance = self.terrain.clearance_at(cell) - self.sole_radius;
         let near = if clearance < c.near_distance {
             ((1.0 - clearance.max(0.0) / c.near_distance) * c.near_obstacle as f64).round() as u32
         } else {
             0
         };
-        c.step + swing_mm + c.turn * dk.unsigned_abs() + c.height_per_cm * rise_mm.unsigned_abs().div_ceil(10) + near
+        let stride = self.stride_cost(swing);
+        c.step
+            + stride
+            + swing_mm
+            + c.turn * dk.unsigned_abs()
+            + c.height_per_cm * rise_mm.unsigned_abs().div_ceil(10)
+            + near
+    }
+
+    /// What a swing of `swing` m pays beyond the step cost for its length past
+    /// [`TransitionModel::free_swing`]: the step cost per free swing of the excess, so every
+    /// swing pays at least [`Graph::stride_rate`] per metre in the two (the heuristic's stride
+    /// bound). The free swing is exact on the lattice: the margin only absorbs rounding.
+    #[inline]
+    fn stride_cost(&self, swing: f64) -> u32 {
+        let excess = swing - self.free_swing - 1e-12;
+        if excess <= 0.0 { 0 } else { (excess * self.stride_rate()).ceil() as u32 }
+    }
+
+    /// The step and stride cost every metre of swing pays at least (per m).
+    #[inline]
+    fn stride_rate(&self) -> f64 {
+        self.options.costs.step as f64 / self.free_swing
     }
 
     /// What the search charges for the step of a plan that swings `from` to `to` next to
@@ -1890,6 +1941,61 @@ pub fn ara_star_with_hand_over(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// What the heuristic's stride bound assumes of every edge, over the first 3,000 states of a
+    /// breadth-first walk across the strips scenario (escalated sets, long and short swings): a
+    /// swing pays the stride rate per metre besides its length, stays within the longest swing
+    /// its support's placement allows (and, into the goal stance, the final swing), and a swing
+    /// of two T_a placements pays no stride cost.
+    #[test]
+    fn every_swing_pays_the_stride_rate_within_its_placements_bounds() {
+        use crate::footstep::{navigate::goal_heuristic, scenarios, validity::check_radius};
+        let params = FootstepParams::default();
+        let model = TransitionModel::stdlib("thbip2").unwrap();
+        let options = PlanOptions::default();
+        let decl = scenarios::scenario("strips").unwrap();
+        let map = crate::world::GridMap::from_decl(&decl, &|p| std::fs::read(p)).unwrap();
+        let res = map.resolution;
+        let terrain = Terrain::new(&map, check_radius(&params, res), params.sole_outer + res, params.flatness);
+        let goal = Pose2 { x: 1.9, y: 2.5, yaw: 0.0 };
+        let h = goal_heuristic(&terrain, &params, &model, &options, goal);
+        let region = Goal { pose: goal, tolerance: options.goal_tolerance, yaw_tolerance: options.goal_yaw_tolerance };
+        let mut graph = Graph::new(&terrain, &params, &model, &options, &h, region);
+        let at = |y: f64, foot| Foothold { foot, x: 1.0, y, z: 0.0, yaw: 0.0 };
+        let root = graph.add_root(at(2.45, Foot::Right), at(2.55, Foot::Left)).unwrap();
+        let rate = graph.stride_rate();
+        let (mut queue, mut out) = (std::collections::VecDeque::from([root]), Vec::new());
+        let (mut strided, mut short, mut finals, mut free) = (0, 0, 0, 0);
+        for _ in 0..3_000 {
+            let Some(id) = queue.pop_front() else { break };
+            let (from, prev) = (graph.other_foot(id), graph.nodes[id as usize].prev());
+            graph.all_successors(id, &mut out);
+            for e in &out {
+                if graph.nodes[e.to as usize].parent == NONE {
+                    graph.nodes[e.to as usize].parent = id;
+                    queue.push_back(e.to);
+                }
+                let (to, next) = (graph.hold(e.to), graph.nodes[e.to as usize].prev() as usize);
+                let swing = dist(to.x - from.x, to.y - from.y);
+                let paid = e.cost as f64 - (swing * 1000.0).round();
+                assert!(paid >= rate * swing - 1e-6, "{swing} m paid {paid}");
+                strided += usize::from(graph.stride_cost(swing) > 0);
+                if prev != ROOT {
+                    assert!(swing <= graph.swings_after[prev as usize] + 1e-9, "after {prev}: {swing} m");
+                    short += usize::from(graph.swings_after[prev as usize] < graph.free_swing);
+                    if (prev as usize) < model.set_end[0] && next < model.set_end[0] {
+                        assert!(swing <= graph.free_swing + 1e-9, "T_a {prev} → {next}: {swing} m");
+                        free += 1;
+                    }
+                }
+                if next == model.together {
+                    assert!(swing <= graph.final_swing + 1e-9, "into the goal stance: {swing} m");
+                    finals += 1;
+                }
+            }
+        }
+        assert!(strided > 100 && short > 100 && finals > 100 && free > 100, "{strided} {short} {finals} {free}");
+    }
 
     /// Every result reads back, through the table's growth and past the heights with a code.
     #[test]
