@@ -190,6 +190,8 @@ fn astar_at_epsilon_one_matches_exhaustive_search() {
     let turning = [
         (vec![], c, Pose2 { x: 0.25, y: 0.25, yaw: std::f64::consts::FRAC_PI_2 }),
         (vec![], c, Pose2 { x: 0.25, y: 0.27, yaw: -std::f64::consts::FRAC_PI_4 }),
+        // Facing away from a goal behind: where the facing bound is tighter.
+        (vec![], Pose2 { yaw: std::f64::consts::PI, ..c }, Pose2 { x: 0.33, y: 0.25, yaw: 0.0 }),
     ];
     // A straight walk on open floor, where the stride bound is nearly the cost.
     let open = (vec![], Pose2 { x: 0.2, y: 0.4, yaw: 0.0 }, Pose2 { x: 1.2, y: 0.4, yaw: 0.0 });

@@ -24,6 +24,7 @@
 //! Cost: `bins · (2·RADIUS/CELL)²` cells (right supports; left ones are their mirror images),
 //! each popped once with every placement and the few cells its predecessor box overlaps.
 
+use super::facing::FacingBound;
 use super::model::TransitionModel;
 use super::params::{PlanOptions, StepCosts};
 use super::search::wrap;
@@ -45,6 +46,8 @@ pub struct ApproachTable {
     cost: Vec<u32>,
     /// The open-floor guide toward the same goal region.
     open_floor: OpenFloorGuide,
+    /// The facing bound for the same model and costs.
+    facing: FacingBound,
 }
 
 impl ApproachTable {
@@ -54,14 +57,16 @@ impl ApproachTable {
         // The open-floor guide takes about half the table's time and shares nothing with it: it
         // is built beside it (A* asks it at its first expansion whether the start faces away).
         let near_goal = 2.0 * model.max_reach() + tolerance;
-        let guide = || OpenFloorGuide::new(model, costs, tolerance, yaw_tolerance, near_goal);
+        // The facing bound takes about as long as the guide: it is built beside the table too.
+        let beside =
+            || (OpenFloorGuide::new(model, costs, tolerance, yaw_tolerance, near_goal), FacingBound::new(model, costs));
         let parallel = std::thread::available_parallelism().map_or(1, |p| p.get()) >= 2;
         std::thread::scope(|s| {
-            let beside = parallel.then(|| s.spawn(guide));
+            let other = parallel.then(|| s.spawn(beside));
             let mut table = ApproachTable::without_guide(model, costs, tolerance, yaw_tolerance);
-            table.open_floor = match beside {
+            (table.open_floor, table.facing) = match other {
                 Some(h) => h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)),
-                None => guide(),
+                None => beside(),
             };
             table
         })
@@ -81,6 +86,7 @@ impl ApproachTable {
             yaw_tolerance,
             cost: vec![u32::MAX; bins * n * n],
             open_floor: OpenFloorGuide::placeholder(),
+            facing: FacingBound::placeholder(),
         };
         // Offsets of the left foot from a right support at each heading, in the goal frame;
         // the lattice rounds each one (in the frame of the root it grew from) by up to `slack`.
@@ -218,8 +224,13 @@ impl ApproachTable {
         &self.open_floor
     }
 
+    /// The facing bound for the model and costs the table was built from.
+    pub fn facing(&self) -> &FacingBound {
+        &self.facing
+    }
+
     pub fn memory_bytes(&self) -> usize {
-        self.cost.len() * 4 + self.open_floor.memory_bytes()
+        self.cost.len() * 4 + self.open_floor.memory_bytes() + self.facing.memory_bytes()
     }
 }
 

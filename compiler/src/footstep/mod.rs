@@ -4,13 +4,14 @@
 //!
 //! Entry point: [`plan_mission`] (or [`plan_mission_detailed`] for partial plans and pictures).
 //! Module map: [`params`] robot numbers and options, [`model`] the transition model and its
-//! dynamic calling, [`validity`] footholds and swings, [`heuristic`] the goal-distance bound,
+//! dynamic calling, [`validity`] footholds and swings, [`heuristic`] the goal-distance bound, [`approach`] and [`facing`] the free-space bounds,
 //! [`search`] the footstep graph and ARA* (its OPEN list: [`open_list`]), [`rrt`] the RRT, [`polish`] a cheaper finish, [`navigate`] one `navigate`
 //! statement, [`diagnose`] naming the blocking constraint, [`lower`] statements → plan, [`svg`]
 //! the plan picture.
 
 pub mod approach;
 pub mod diagnose;
+pub mod facing;
 pub mod heuristic;
 pub mod lower;
 pub mod model;

@@ -244,6 +244,25 @@ pub struct StepCosts {
     pub near_distance: f64,
 }
 
+impl StepCosts {
+    /// What a swing of `swing` m pays beyond the step cost for its length past `free_swing`
+    /// ([`super::TransitionModel::free_swing`]): the step cost per free swing of the excess, so
+    /// the step and stride costs of every swing are at least [`StepCosts::stride_rate`] per metre
+    /// (the heuristic's stride bound). The free swing is exact on the lattice: the margin only
+    /// absorbs rounding.
+    #[inline]
+    pub fn stride(&self, swing: f64, free_swing: f64) -> u32 {
+        let excess = swing - free_swing - 1e-12;
+        if excess <= 0.0 { 0 } else { (excess * self.stride_rate(free_swing)).ceil() as u32 }
+    }
+
+    /// The step and stride cost every metre of swing pays at least (per m).
+    #[inline]
+    pub fn stride_rate(&self, free_swing: f64) -> f64 {
+        self.step as f64 / free_swing
+    }
+}
+
 impl Default for PlanOptions {
     fn default() -> PlanOptions {
         PlanOptions {
