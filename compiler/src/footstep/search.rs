@@ -16,10 +16,10 @@
 //! steps (those distances over the longest swing, the heading error over the largest turn) and
 //! the two feet's distances at that rate per metre, plus the whole step cost a short swing still
 //! pays (the next one, when the placement that put the support down allows only short ones,
-//! [`TransitionModel::swings_after`], and the last, into the goal stance); the step, stride and
-//! turn costs also by the facing bound ([`super::facing`]: what turning toward the goal and into
-//! its heading costs on an empty floor); and from ARA*'s second round the step and turn costs
-//! also by the free-space approach table ([`super::approach`]), so it never over-estimates.
+//! [`TransitionModel::swings_after`], and the last, into the goal stance); and from ARA*'s second
+//! round the step, stride and turn costs also by the facing bound ([`super::facing`]: what
+//! turning toward the goal and into its heading costs on an empty floor) and the step and turn
+//! costs by the free-space approach table ([`super::approach`]), so it never over-estimates.
 //!
 //! The goal region: the last step is the feet-together placement, with the stance midpoint
 //! within `goal_tolerance` of the goal and the heading within `goal_yaw_tolerance`: the plan
@@ -997,9 +997,9 @@ impl<'a> Graph<'a> {
         let dist_mm = ((df + dg) * 1000.0).floor().max(0.0) as u64;
         // Steps and turns, and swing length, are separate parts of the cost: each has its bound.
         // In step and stride costs every metre either foot still swings pays `rate` (see
-        // `StepCosts::stride`), and a swing shorter than the free swing still pays a whole step: g's
-        // next one, if the placement that put f down allows only short ones, and the last one,
-        // into the goal stance (two swings if at least two steps remain, else one).
+        // `StepCosts::stride`), and a swing shorter than the free swing still pays a whole
+        // step: g's next one, if the placement that put f down allows only short ones, and the
+        // last one, into the goal stance (two swings if at least two steps remain, else one).
         let rate = self.stride_rate();
         let short = |longest: f64| rate * (self.free_swing - longest).max(0.0);
         let next = if prev == ROOT { 0.0 } else { short(self.swings_after[prev as usize]) };
@@ -1007,16 +1007,14 @@ impl<'a> Graph<'a> {
         let gain = if steps >= 2 { next + last } else { next.max(last) };
         let by_stride = (rate * (df + dg) + gain - 1e-3).floor().max(0.0) as u64;
         let mut steps_turns = (steps * c.step as u64).max(by_stride) + turn_bins * c.turn as u64;
-        if let Some(t) = self.approach.filter(|_| self.approach_on)
-            && prev != ROOT
-        {
-            let mid = [(f.x + g.x) / 2.0, (f.y + g.y) / 2.0];
-            let facing = t.facing().lower_bound(f.foot == Foot::Left, f.yaw, prev as usize, mid, &self.goal);
-            steps_turns = steps_turns.max(facing as u64);
-        }
         if let Some(t) = self.approach.filter(|_| self.approach_on) {
             steps_turns =
                 steps_turns.max(t.lower_bound(f.x, f.y, f.yaw, f.foot == Foot::Right, self.goal_frame) as u64);
+            if prev != ROOT {
+                let mid = [(f.x + g.x) / 2.0, (f.y + g.y) / 2.0];
+                let facing = t.facing().lower_bound(f.foot == Foot::Left, f.yaw, prev as usize, mid, &self.goal);
+                steps_turns = steps_turns.max(facing as u64);
+            }
         }
         if let Some(guide) = self.aim_guide
             && let Some(e) = guide.toward(f.x, f.y, f.yaw, f.foot == Foot::Right, [self.goal.pose.x, self.goal.pose.y])
