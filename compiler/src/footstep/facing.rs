@@ -62,7 +62,7 @@ impl FacingBound {
             for prev in 0..places {
                 for next in 0..places {
                     let dk = model.yaw_bins(!left, next);
-                    let turn = (costs.step + costs.turn * dk.unsigned_abs()) as f64;
+                    let step_turn = (costs.step + costs.turn * dk.unsigned_abs()) as f64;
                     least.fill(f64::INFINITY);
                     for kg in 0..bins as i32 {
                         let (ax, ay) = model.offset(left, kg as u32, prev);
@@ -70,7 +70,7 @@ impl FacingBound {
                         let (bx, by) = model.offset(!left, ks as u32, next);
                         let (x, y) = ((ax + bx) as f64 * model.position, (ay + by) as f64 * model.position);
                         let r = x.hypot(y);
-                        let base = turn + costs.stride(r, free) as f64;
+                        let base = step_turn + costs.stride(r, free) as f64;
                         for (j, &(c, s)) in axes.iter().enumerate() {
                             let along = x * c + y * s;
                             let projection = if along >= r * half_cos {
@@ -129,8 +129,8 @@ impl FacingBound {
         FacingBound { bins, places, bin, lambda, rest }
     }
 
-    /// An empty bound (0 everywhere), until the real one is built.
-    pub fn placeholder() -> FacingBound {
+    /// Stands in until the real bound is built (never asked).
+    pub(super) fn placeholder() -> FacingBound {
         FacingBound { bins: 1, places: 1, bin: std::f64::consts::TAU, lambda: 0.0, rest: vec![u32::MAX; 2] }
     }
 
