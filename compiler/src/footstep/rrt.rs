@@ -40,8 +40,10 @@ const CONNECT_RADIUS: f64 = 0.8;
 const CONNECT_EXPANSIONS: u64 = 3_000;
 /// Budget of the guided search that shortens a found route.
 const REFINE_EXPANSIONS: u64 = 20_000;
-/// ε of the guided search (2 beat 1.5 and 5 on narrow, minimum and the U: fewest expansions).
-const REFINE_EPSILON: f64 = 2.0;
+/// ε of the guided search. 2 had the fewest expansions; with the stride bound (session 18) it
+/// also ended at dearer plans than 1.5 (narrow 42 steps, cost 54.4 k, against 39 steps, 50.3 k
+/// after 11.0 k expansions instead of 6.3 k; minimum 52 steps, 67.7 k, against 50, 64.5 k).
+const REFINE_EPSILON: f64 = 1.5;
 /// Half-width of the corridor around the RRT's route that guides it (m).
 const REFINE_CORRIDOR: f64 = 0.35;
 /// Failed extensions after which a vertex is no longer extended (until every vertex has
