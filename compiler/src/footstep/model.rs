@@ -81,6 +81,11 @@ pub struct TransitionModel {
     table: Vec<(i32, i32)>,
     /// Index of the "feet together" placement (x = 0, y = nominal width, yaw = 0).
     pub together: usize,
+    /// [`TransitionModel::free_swing`], [`TransitionModel::swings_after`] and
+    /// [`TransitionModel::final_swing`], computed once with the table.
+    free_swing: f64,
+    swings_after: Vec<f64>,
+    final_swing: f64,
 }
 
 #[derive(Deserialize)]
@@ -174,8 +179,15 @@ impl TransitionModel {
             set_end,
             table: Vec::new(),
             together,
+            free_swing: 0.0,
+            swings_after: Vec::new(),
+            final_swing: 0.0,
         };
         model.build_table();
+        let (all, ta) = (0..model.placements.len(), 0..model.set_end[0]);
+        model.free_swing = model.longest_swing(ta.clone(), ta);
+        model.swings_after = all.clone().map(|p| model.longest_swing(p..p + 1, all.clone())).collect();
+        model.final_swing = model.longest_swing(all, together..together + 1);
         Ok(model)
     }
 
@@ -252,19 +264,18 @@ impl TransitionModel {
     /// cost), which lets the heuristic charge every metre of swing at the step cost per this
     /// length.
     pub fn free_swing(&self) -> f64 {
-        let ta = 0..self.set_end[0];
-        self.longest_swing(ta.clone(), ta)
+        self.free_swing
     }
 
     /// Per placement `prev`, the longest swing that can follow it (m, exact on the lattice): the
     /// foot `prev` put the support down beside swings next by at most this much.
-    pub fn swings_after(&self) -> Vec<f64> {
-        (0..self.placements.len()).map(|p| self.longest_swing(p..p + 1, 0..self.placements.len())).collect()
+    pub fn swings_after(&self) -> &[f64] {
+        &self.swings_after
     }
 
     /// The longest swing of a step into the goal stance (the feet-together placement, m).
     pub fn final_swing(&self) -> f64 {
-        self.longest_swing(0..self.placements.len(), self.together..self.together + 1)
+        self.final_swing
     }
 
     /// The longest swing, over both sides and every heading, of a foot G when the support S

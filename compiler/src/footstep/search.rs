@@ -550,11 +550,6 @@ pub struct Graph<'a> {
     sole_radius: f64,
     pub rejects: RejectStats,
     max_swing: f64,
-    /// [`TransitionModel::free_swing`] (m): a longer swing pays the stride cost.
-    free_swing: f64,
-    /// [`TransitionModel::swings_after`] and [`TransitionModel::final_swing`] (m).
-    swings_after: Vec<f64>,
-    final_swing: f64,
     /// The model's largest heading change per step (rad), for the heading guide.
     turn_per_step: f64,
     /// Switch the guided round to the open-floor guide after this many expansions without
@@ -745,9 +740,6 @@ impl<'a> Graph<'a> {
             sole_radius: params.sole_radius(),
             rejects: RejectStats::default(),
             max_swing: model.max_swing(),
-            free_swing: model.free_swing(),
-            swings_after: model.swings_after(),
-            final_swing: model.final_swing(),
             turn_per_step: model.max_turn_bins().max(1) as f64 * model.bin_angle(),
             open_floor_after: None,
             open_floor_on: false,
@@ -798,9 +790,6 @@ impl<'a> Graph<'a> {
             sole_radius: self.sole_radius,
             rejects: RejectStats::default(),
             max_swing: self.max_swing,
-            free_swing: self.free_swing,
-            swings_after: self.swings_after.clone(),
-            final_swing: self.final_swing,
             turn_per_step: self.turn_per_step,
             open_floor_after: None,
             open_floor_on: false,
@@ -1001,9 +990,9 @@ impl<'a> Graph<'a> {
         // step: g's next one, if the placement that put f down allows only short ones, and the
         // last one, into the goal stance (two swings if at least two steps remain, else one).
         let rate = self.stride_rate();
-        let short = |longest: f64| rate * (self.free_swing - longest).max(0.0);
-        let next = if prev == ROOT { 0.0 } else { short(self.swings_after[prev as usize]) };
-        let last = short(self.final_swing);
+        let short = |longest: f64| rate * (self.model.free_swing() - longest).max(0.0);
+        let next = if prev == ROOT { 0.0 } else { short(self.model.swings_after()[prev as usize]) };
+        let last = short(self.model.final_swing());
         let gain = if steps >= 2 { next + last } else { next.max(last) };
         let by_stride = (rate * (df + dg) + gain - 1e-3).floor().max(0.0) as u64;
         let mut steps_turns = (steps * c.step as u64).max(by_stride) + turn_bins * c.turn as u64;
@@ -1396,12 +1385,12 @@ impl<'a> Graph<'a> {
 
     #[inline]
     fn stride_cost(&self, swing: f64) -> u32 {
-        self.options.costs.stride(swing, self.free_swing)
+        self.options.costs.stride(swing, self.model.free_swing())
     }
 
     #[inline]
     fn stride_rate(&self) -> f64 {
-        self.options.costs.stride_rate(self.free_swing)
+        self.options.costs.stride_rate(self.model.free_swing())
     }
 
     /// What the search charges for the step of a plan that swings `from` to `to` next to
@@ -1981,15 +1970,15 @@ mod tests {
                 assert!(paid >= rate * swing - 1e-6, "{swing} m paid {paid}");
                 strided += usize::from(graph.stride_cost(swing) > 0);
                 if prev != ROOT {
-                    assert!(swing <= graph.swings_after[prev as usize] + 1e-9, "after {prev}: {swing} m");
-                    short += usize::from(graph.swings_after[prev as usize] < graph.free_swing);
+                    assert!(swing <= model.swings_after()[prev as usize] + 1e-9, "after {prev}: {swing} m");
+                    short += usize::from(model.swings_after()[prev as usize] < model.free_swing());
                     if (prev as usize) < model.set_end[0] && next < model.set_end[0] {
-                        assert!(swing <= graph.free_swing + 1e-9, "T_a {prev} → {next}: {swing} m");
+                        assert!(swing <= model.free_swing() + 1e-9, "T_a {prev} → {next}: {swing} m");
                         free += 1;
                     }
                 }
                 if next == model.together {
-                    assert!(swing <= graph.final_swing + 1e-9, "into the goal stance: {swing} m");
+                    assert!(swing <= model.final_swing() + 1e-9, "into the goal stance: {swing} m");
                     finals += 1;
                 }
             }
