@@ -194,14 +194,22 @@ fn astar_at_epsilon_one_matches_exhaustive_search() {
         (vec![], Pose2 { yaw: std::f64::consts::PI, ..c }, Pose2 { x: 0.33, y: 0.25, yaw: 0.0 }),
     ];
     // A straight walk on open floor, where the stride bound is nearly the cost.
-    let open = (vec![], Pose2 { x: 0.2, y: 0.4, yaw: 0.0 }, Pose2 { x: 1.2, y: 0.4, yaw: 0.0 });
+    let (from, to) = (Pose2 { x: 0.2, y: 0.4, yaw: 0.0 }, Pose2 { x: 1.2, y: 0.4, yaw: 0.0 });
+    let open = (vec![], from, to);
+    // The same walk over a platform from wall to wall, wider than a stride: up and down again
+    // (the climb bound).
+    let platform = FeatureKind::Platform { center: [0.7, 0.4], size: [0.6, 0.8], yaw: 0.0, height: 0.03 };
+    let over = (vec![platform], from, to);
     let cases = cases.into_iter().map(|c| (small_map(c.0), c.1, c.2));
-    let cases = cases.chain([open].into_iter().map(|c| (sized_map([1.4, 0.8], c.0), c.1, c.2)));
+    let cases = cases.chain([open, over].into_iter().map(|c| (sized_map([1.4, 0.8], c.0), c.1, c.2)));
     let cases = cases.chain(turning.into_iter().map(|c| (sized_map([0.5, 0.5], c.0), c.1, c.2)));
     // The free-space approach bound must keep A* exact too.
     let approach = ApproachTable::for_options(&model, &options);
+    let mut climbs = Vec::new();
     for (i, (map, start, goal)) in cases.enumerate() {
         let terrain = terrain_of(&map, &params);
+        let h = goal_heuristic(&terrain, &params, &model, &options, goal);
+        climbs.extend(Some(h.climb_mm(start.x, start.y, 0)).filter(|&mm| mm > 0));
         let optimum = exhaustive(&terrain, &params, &model, &options, stance(start), goal).expect("a plan exists");
         for table in [None, Some(&approach)] {
             assert_admissible_along(&terrain, &params, &model, &options, table, stance(start), goal, &optimum, i);
@@ -238,6 +246,9 @@ fn astar_at_epsilon_one_matches_exhaustive_search() {
         let lower = cut.report.cost / cut.report.epsilon;
         assert!(lower <= want as f64 + 1e-6, "case {i}: bound {lower} above the optimum {want}");
     }
+    // Only the walk over the platform is sure to climb (the goal disk of the case whose goal
+    // stands on one reaches the floor beside it): up 3 cm and down again.
+    assert_eq!(climbs, [60], "the climb bound at the cases' starts (mm)");
 }
 
 /// Leaving a swing unchecked until its state comes up for expansion (and falling back on the

@@ -17,6 +17,7 @@
 //! Cost: O(fine cells) to classify, a stamp of the corridor disk around each tall cell that
 //! borders a free one, and the Dijkstra over the coarse cells.
 
+use super::climb::ClimbBound;
 use crate::world::terrain::Terrain;
 use crate::world::{CellKind, WALL_MM};
 use std::cmp::Reverse;
@@ -41,6 +42,8 @@ pub struct DistanceToGoal {
     /// Goal ankle positions (left, right) and how far a goal foothold may lie from them.
     feet: [[f64; 2]; 2],
     foot_radius: f64,
+    /// The height costs' bound (none unless [`DistanceToGoal::with_climb`]).
+    climb: ClimbBound,
 }
 
 impl DistanceToGoal {
@@ -247,6 +250,7 @@ impl DistanceToGoal {
             goal_radius,
             feet,
             foot_radius,
+            climb: ClimbBound::none(),
         }
     }
 
@@ -270,6 +274,7 @@ impl DistanceToGoal {
             goal_radius,
             feet,
             foot_radius,
+            climb: ClimbBound::none(),
         }
     }
 
@@ -428,8 +433,20 @@ impl DistanceToGoal {
         (!d.is_nan()).then_some(d as f64)
     }
 
+    /// The same bound with the climb bound `climb` for the same goal.
+    pub fn with_climb(self, climb: ClimbBound) -> DistanceToGoal {
+        DistanceToGoal { climb, ..self }
+    }
+
+    /// [`ClimbBound::rest_mm`]: the least total variation (mm) of the landing heights still
+    /// ahead of a support at `(x, y)` standing at `z_mm`.
+    #[inline]
+    pub fn climb_mm(&self, x: f64, y: f64, z_mm: i32) -> u32 {
+        self.climb.rest_mm(x, y, z_mm)
+    }
+
     pub fn memory_bytes(&self) -> usize {
-        (self.dist.len() + self.descent.len()) * 4
+        (self.dist.len() + self.descent.len()) * 4 + self.climb.memory_bytes()
     }
 }
 

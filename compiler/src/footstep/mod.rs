@@ -10,6 +10,7 @@
 //! the plan picture.
 
 pub mod approach;
+pub mod climb;
 pub mod diagnose;
 pub mod facing;
 pub mod heuristic;

@@ -1019,7 +1019,10 @@ impl<'a> Graph<'a> {
                 steps_turns = steps_turns.max(e as u64);
             }
         }
-        (steps_turns + dist_mm).min(UNREACHED as u64 - 1) as u32
+        // Heights are a cost of their own: every millimetre the support still climbs or drops.
+        let climb =
+            self.heuristic.climb_mm(f.x, f.y, crate::world::mm(f.z) as i32) as u64 * c.height_per_cm as u64 / 10;
+        (steps_turns + dist_mm + climb).min(UNREACHED as u64 - 1) as u32
     }
 
     /// The steps a sole at `f` needs to turn down the descent of the geodesic distance, at the
