@@ -8,9 +8,10 @@
 //! triangle inequality, on disjoint pairs of consecutive terms). That variation is `∫ N(h) dh`,
 //! `N(h)` the times the foot's landings cross the level `h`; a foot moves at most the model's
 //! longest swing `J` per step. Below `h` it can only chain landings within the cells lower than
-//! `h` grown by `J / 2`: a support below `h` whose component of those holds no goal cell must
-//! climb to `h` at least once, and come back down if the goal stands surely below `h`; a support
-//! at or above `h` must come down once if the goal stands surely below `h`.
+//! `h` grown by `J / 2` (and the coarse cells' slack): a support below `h` whose component of
+//! those holds no goal cell must climb to `h` at least once, and come back down if the goal
+//! stands surely below `h`; a support at or above `h` must come down once if the goal stands
+//! surely below `h`.
 //!
 //! A foothold's height is the highest cell under its sole (within the flatness tolerance of
 //! the lowest), so the cell under its ankle lies at most the tolerance below it, and it is one
@@ -59,9 +60,17 @@ impl ClimbBound {
         let factor = (0.05 / map.resolution).round().max(1.0) as usize;
         let cell = factor as f64 * map.resolution;
         let (nx, ny) = (map.nx.div_ceil(factor), map.ny.div_ceil(factor));
-        let coarse = |i: usize| ((i / map.nx) / factor) * nx + (i % map.nx) / factor;
+        // The fine cells of coarse cell (cx, cy), as row ranges.
+        let rows = |cx: usize, cy: usize| {
+            let (x0, x1) = (cx * factor, ((cx + 1) * factor).min(map.nx));
+            (cy * factor..((cy + 1) * factor).min(map.ny)).map(move |fy| fy * map.nx + x0..fy * map.nx + x1)
+        };
+        let standable = |i: usize| (map.kind[i] == CellKind::Standable).then_some(map.height_mm[i] as i32);
         // Per coarse cell: its lowest standable fine cell (mm), i32::MAX if none.
         let mut lowest = vec![i32::MAX; nx * ny];
+        for (c, low) in lowest.iter_mut().enumerate() {
+            *low = rows(c % nx, c / nx).flatten().filter_map(standable).min().unwrap_or(i32::MAX);
+        }
         // Whether the coarse cell meets the goal disk.
         let goal_cell: Vec<bool> = (0..nx * ny)
             .map(|i| {
@@ -73,18 +82,12 @@ impl ClimbBound {
         // The highest a goal foothold can stand: a standable height at most the tolerance above
         // a standable cell in a goal cell.
         let tol = terrain.tol_mm as i32;
-        let mut goal_top = i32::MIN;
-        for i in 0..map.nx * map.ny {
-            if map.kind[i] != CellKind::Standable {
-                continue;
-            }
-            let (c, h) = (coarse(i), map.height_mm[i] as i32);
-            lowest[c] = lowest[c].min(h);
-            if goal_cell[c] {
-                let top = levels.iter().rev().find(|&&l| l <= h + tol).copied().unwrap_or(h);
-                goal_top = goal_top.max(top);
-            }
-        }
+        let goal_top = (0..nx * ny)
+            .filter(|&c| goal_cell[c])
+            .flat_map(|c| rows(c % nx, c / nx).flatten().filter_map(standable))
+            .map(|h| levels.iter().rev().find(|&&l| l <= h + tol).copied().unwrap_or(h))
+            .max()
+            .unwrap_or(i32::MIN);
         if goal_top == i32::MIN {
             return ClimbBound::none();
         }
@@ -172,18 +175,26 @@ impl ClimbBound {
     }
 }
 
-/// The map's standable heights (mm), ascending, without repeats.
+/// The map's standable heights (mm), ascending, without repeats; more than [`MAX_LEVELS`]
+/// once there are more.
 fn standable_levels(map: &GridMap) -> Vec<i32> {
-    let mut seen = std::collections::BTreeSet::new();
+    let mut levels: Vec<i32> = Vec::new();
+    let mut last = None;
     for (kind, &h) in map.kind.iter().zip(&map.height_mm) {
-        if *kind == CellKind::Standable {
-            seen.insert(h as i32);
-            if seen.len() > MAX_LEVELS {
+        // Neighbouring cells mostly repeat a height: only a change is looked up.
+        if *kind != CellKind::Standable || last == Some(h) {
+            continue;
+        }
+        last = Some(h);
+        if !levels.contains(&(h as i32)) {
+            levels.push(h as i32);
+            if levels.len() > MAX_LEVELS {
                 break;
             }
         }
     }
-    seen.into_iter().collect()
+    levels.sort_unstable();
+    levels
 }
 
 #[cfg(test)]
@@ -240,5 +251,24 @@ mod tests {
         assert_eq!(bound_on(&wide, [4.5, 2.5]).rest_mm(0.5, 2.5, 0), 80);
         let flat = from(decl(vec![]));
         assert!(bound_on(&flat, [4.5, 2.5]).rest.is_empty());
+    }
+
+    /// A map of more heights than the table keeps gets no bound rather than a wrong one.
+    #[test]
+    fn too_many_heights_give_no_bound() {
+        let steps = (0..MAX_LEVELS)
+            .map(|i| Feature {
+                kind: FeatureKind::Platform {
+                    center: [1.0 + 0.2 * i as f64, 2.5],
+                    size: [0.2, 5.0],
+                    yaw: 0.0,
+                    height: 0.01 * (i + 1) as f64,
+                },
+                span: Default::default(),
+            })
+            .collect();
+        let map = GridMap::from_decl(&map_decl("m", [5.0, 5.0], 0.01, steps), &|p| std::fs::read(p)).unwrap();
+        assert_eq!(standable_levels(&map).len(), MAX_LEVELS + 1);
+        assert_eq!(bound_on(&map, [4.5, 2.5]).rest_mm(0.5, 2.5, 0), 0);
     }
 }
