@@ -501,13 +501,16 @@ impl OpenFloorGuide {
         (v != u32::MAX).then(|| (v as f64 + beyond * self.per_metre).min(u32::MAX as f64 - 1.0) as u32)
     }
 
+    /// Headings innermost: a step's successors (the heading a bin or two away, the cell a few
+    /// away) share cache lines, which the 1.8 MB table's Dijkstra waits on otherwise.
     #[inline]
     fn index(&self, k: usize, ix: usize, iy: usize) -> usize {
-        cell_index(self.n, k, ix, iy)
+        (iy * self.n + ix) * self.bins + k
     }
 
     fn unindex(&self, idx: usize) -> (usize, usize, usize) {
-        cell_unindex(self.n, idx)
+        let cell = idx / self.bins;
+        (idx % self.bins, cell % self.n, cell / self.n)
     }
 
     /// The estimate for a support ankle at `(x, y)` with heading `yaw` (world, rounded to the
