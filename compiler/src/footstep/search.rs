@@ -19,7 +19,9 @@
 //! [`TransitionModel::swings_after`], and the last, into the goal stance); and from ARA*'s second
 //! round the step, stride and turn costs also by the facing bound ([`super::facing`]: what
 //! turning toward the goal and into its heading costs on an empty floor) and the step and turn
-//! costs by the free-space approach table ([`super::approach`]), so it never over-estimates.
+//! costs by the free-space approach table ([`super::approach`]); the height costs, a cost part
+//! of their own, by the rises and drops the terrain forces on the support foot
+//! ([`super::climb`]). So it never over-estimates.
 //!
 //! The goal region: the last step is the feet-together placement, with the stance midpoint
 //! within `goal_tolerance` of the goal and the heading within `goal_yaw_tolerance`: the plan
