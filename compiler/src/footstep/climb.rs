@@ -22,6 +22,7 @@
 //! `coarse cells × heights` millimetres. Maps with more than [`MAX_LEVELS`] heights, or one,
 //! get no bound.
 
+use super::heuristic::{CoarseGrid, neighbours};
 use crate::world::terrain::{Terrain, distance_transform};
 use crate::world::{CellKind, GridMap};
 
@@ -57,9 +58,8 @@ impl ClimbBound {
         if levels.len() < 2 || levels.len() > MAX_LEVELS {
             return ClimbBound::none();
         }
-        let factor = (0.05 / map.resolution).round().max(1.0) as usize;
-        let cell = factor as f64 * map.resolution;
-        let (nx, ny) = (map.nx.div_ceil(factor), map.ny.div_ceil(factor));
+        let grid = CoarseGrid::of(map);
+        let CoarseGrid { factor, cell, nx, ny } = grid;
         // The fine cells of coarse cell (cx, cy), as row ranges.
         let rows = |cx: usize, cy: usize| {
             let (x0, x1) = (cx * factor, ((cx + 1) * factor).min(map.nx));
@@ -72,13 +72,7 @@ impl ClimbBound {
             *low = rows(c % nx, c / nx).flatten().filter_map(standable).min().unwrap_or(i32::MAX);
         }
         // Whether the coarse cell meets the goal disk.
-        let goal_cell: Vec<bool> = (0..nx * ny)
-            .map(|i| {
-                let (x0, y0) = (map.origin[0] + (i % nx) as f64 * cell, map.origin[1] + (i / nx) as f64 * cell);
-                let (qx, qy) = (goal[0].clamp(x0, x0 + cell), goal[1].clamp(y0, y0 + cell));
-                (qx - goal[0]).hypot(qy - goal[1]) <= goal_radius
-            })
-            .collect();
+        let goal_cell: Vec<bool> = (0..nx * ny).map(|i| grid.meets_disk(map, i, goal, goal_radius)).collect();
         // The highest a goal foothold can stand: a standable height at most the tolerance above
         // a standable cell in a goal cell.
         let tol = terrain.tol_mm as i32;
@@ -97,14 +91,14 @@ impl ClimbBound {
         let grow2 = (grow * grow) as f32 + 1e-3;
         let n = levels.len();
         let mut rest = vec![0u16; nx * ny * n];
-        let mut total = vec![0u32; nx * ny * n];
         let mut label = vec![u32::MAX; nx * ny];
         let mut stack = Vec::new();
         for k in 1..n {
             let (a, b) = (levels[k - 1], levels[k]);
             // Lengths of the interval (a, b] at or below the goal's top and above it.
             let split = goal_top.clamp(a, b);
-            let (below, above) = ((split - a) as u32, (b - split) as u32);
+            // (Level gaps are mm of a map's heights: they fit u16; sums saturate.)
+            let (below, above) = ((split - a) as u16, (b - split) as u16);
             // The coarse cells that can hold a landing lower than the levels of (a, b], grown.
             let low: Vec<bool> = lowest.iter().map(|&h| h <= a).collect();
             let grown: Vec<bool> = distance_transform(&low, nx, ny).into_iter().map(|d2| d2 <= grow2).collect();
@@ -120,13 +114,7 @@ impl ClimbBound {
                 stack.push(seed);
                 while let Some(i) = stack.pop() {
                     goal |= low[i] && goal_cell[i];
-                    let (x, y) = ((i % nx) as i64, (i / nx) as i64);
-                    for (dx, dy) in [(-1, -1), (0, -1), (1, -1), (-1, 0), (1, 0), (-1, 1), (0, 1), (1, 1)] {
-                        let (qx, qy) = (x + dx, y + dy);
-                        if qx < 0 || qy < 0 || qx >= nx as i64 || qy >= ny as i64 {
-                            continue;
-                        }
-                        let j = qy as usize * nx + qx as usize;
+                    for (j, _) in neighbours(i, nx, ny) {
                         if grown[j] && label[j] == u32::MAX {
                             label[j] = id;
                             stack.push(j);
@@ -136,20 +124,17 @@ impl ClimbBound {
                 reaches_goal.push(goal);
             }
             for c in 0..nx * ny {
-                for (j, t) in total[c * n..(c + 1) * n].iter_mut().enumerate() {
+                for (j, t) in rest[c * n..(c + 1) * n].iter_mut().enumerate() {
                     if j >= k {
                         // A support at or above the interval: down once below the goal's top.
-                        *t += above;
+                        *t = t.saturating_add(above);
                     } else if low[c] && !reaches_goal[label[c] as usize] {
                         // A support below it, cut off from the goal below it: up, and down again
                         // where the goal stands surely below.
-                        *t += below + 2 * above;
+                        *t = t.saturating_add(below).saturating_add(above).saturating_add(above);
                     }
                 }
             }
-        }
-        for (r, t) in rest.iter_mut().zip(&total) {
-            *r = (*t).min(u16::MAX as u32) as u16;
         }
         ClimbBound { origin: map.origin, cell, nx, ny, levels, rest }
     }

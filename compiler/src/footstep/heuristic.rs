@@ -19,7 +19,7 @@
 
 use super::climb::ClimbBound;
 use crate::world::terrain::Terrain;
-use crate::world::{CellKind, WALL_MM};
+use crate::world::{CellKind, GridMap, WALL_MM};
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
@@ -112,9 +112,8 @@ impl DistanceToGoal {
         if !map.bounded {
             return DistanceToGoal::straight_feet(goal, goal_radius, feet, foot_radius);
         }
-        let factor = (0.05 / map.resolution).round().max(1.0) as usize;
-        let cell = factor as f64 * map.resolution;
-        let (nx, ny) = (map.nx.div_ceil(factor), map.ny.div_ceil(factor));
+        let grid = CoarseGrid::of(map);
+        let CoarseGrid { factor, cell, nx, ny } = grid;
         let top = (0..map.nx * map.ny)
             .filter(|&i| map.kind[i] == CellKind::Standable)
             .map(|i| map.height_mm[i] as i32)
@@ -203,19 +202,10 @@ impl DistanceToGoal {
         }
         let mut dist = vec![f32::INFINITY; nx * ny];
         let mut heap = BinaryHeap::new();
-        for cy in 0..ny {
-            for cx in 0..nx {
-                let i = cy * nx + cx;
-                if !passable[i] {
-                    continue;
-                }
-                let (x0, y0) = (map.origin[0] + cx as f64 * cell, map.origin[1] + cy as f64 * cell);
-                let nearest_x = goal[0].clamp(x0, x0 + cell);
-                let nearest_y = goal[1].clamp(y0, y0 + cell);
-                if (nearest_x - goal[0]).hypot(nearest_y - goal[1]) <= goal_radius {
-                    dist[i] = 0.0;
-                    heap.push(Reverse((0u32, i as u32)));
-                }
+        for i in 0..nx * ny {
+            if passable[i] && grid.meets_disk(map, i, goal, goal_radius) {
+                dist[i] = 0.0;
+                heap.push(Reverse((0u32, i as u32)));
             }
         }
         let step_mm = (cell * 1000.0) as f32;
@@ -433,8 +423,10 @@ impl DistanceToGoal {
         (!d.is_nan()).then_some(d as f64)
     }
 
-    /// The same bound with the climb bound `climb` for the same goal.
-    pub fn with_climb(self, climb: ClimbBound) -> DistanceToGoal {
+    /// The same bound with the climb bound on `terrain` toward the same goal disk, for a foot
+    /// that moves at most `jump` (m) per step.
+    pub fn with_climb(self, terrain: &Terrain, jump: f64) -> DistanceToGoal {
+        let climb = ClimbBound::new(terrain, self.goal, self.goal_radius, jump);
         DistanceToGoal { climb, ..self }
     }
 
@@ -460,7 +452,38 @@ pub const GUIDE_BERTH: f64 = 0.3;
 pub const GUIDE_CROWDING: f32 = 8.0;
 
 /// The 8-neighbours of cell `i` of an `nx × ny` grid, and whether each is diagonal.
-fn neighbours(i: usize, nx: usize, ny: usize) -> impl Iterator<Item = (usize, bool)> {
+/// The heuristic's coarse grid over a map: cells of `factor` fine cells a side (`cell` m, at
+/// least 5 cm), `nx × ny` of them, from the map's origin.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct CoarseGrid {
+    pub factor: usize,
+    pub cell: f64,
+    pub nx: usize,
+    pub ny: usize,
+}
+
+impl CoarseGrid {
+    pub fn of(map: &GridMap) -> CoarseGrid {
+        let factor = (0.05 / map.resolution).round().max(1.0) as usize;
+        CoarseGrid {
+            factor,
+            cell: factor as f64 * map.resolution,
+            nx: map.nx.div_ceil(factor),
+            ny: map.ny.div_ceil(factor),
+        }
+    }
+
+    /// Whether coarse cell `i` meets the disk of `radius` around `centre` (world, m).
+    pub fn meets_disk(&self, map: &GridMap, i: usize, centre: [f64; 2], radius: f64) -> bool {
+        let (x0, y0) =
+            (map.origin[0] + (i % self.nx) as f64 * self.cell, map.origin[1] + (i / self.nx) as f64 * self.cell);
+        let (qx, qy) = (centre[0].clamp(x0, x0 + self.cell), centre[1].clamp(y0, y0 + self.cell));
+        (qx - centre[0]).hypot(qy - centre[1]) <= radius
+    }
+}
+
+/// The 8-connected neighbours of cell `i` on an `nx × ny` grid, with whether each is diagonal.
+pub(super) fn neighbours(i: usize, nx: usize, ny: usize) -> impl Iterator<Item = (usize, bool)> {
     let (cx, cy) = ((i % nx) as i64, (i / nx) as i64);
     [(1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1)].into_iter().filter_map(move |(dx, dy)| {
         let (qx, qy) = (cx + dx, cy + dy);

@@ -9,7 +9,6 @@
 //! and of the RRT's local searches, counts against the one deterministic budget.
 
 use super::approach::ApproachTable;
-use super::climb::ClimbBound;
 use super::diagnose;
 use super::heuristic::DistanceToGoal;
 use super::model::TransitionModel;
@@ -74,7 +73,7 @@ pub fn goal_heuristic(
         params.step_over_height,
         params.sole_inner.max(params.sole_outer),
     )
-    .with_climb(ClimbBound::new(terrain, [goal.x, goal.y], goal_radius, model.max_swing()))
+    .with_climb(terrain, model.max_swing())
 }
 
 /// The two goal footholds: the feet side by side (model's nominal width) at `goal`.
