@@ -109,19 +109,25 @@ fn error_cases_cover_every_language_code_and_codes_are_documented() {
 
 /// Every `"E0xxx"` string literal in `language/src`.
 fn codes_in_language_sources() -> BTreeSet<String> {
-    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("../language/src");
     let mut out = BTreeSet::new();
-    for e in std::fs::read_dir(src).unwrap().filter_map(Result::ok) {
-        let Ok(text) = std::fs::read_to_string(e.path()) else { continue };
-        if e.path().extension().is_none_or(|x| x != "rs") {
-            continue;
-        }
-        // Skip unit tests: they build sample diagnostics with arbitrary codes.
-        let text = text.split("#[cfg(test)]").next().unwrap_or("");
-        for (i, _) in text.match_indices("\"E0") {
-            let code = &text[i + 1..(i + 6).min(text.len())];
-            if code.len() == 5 && code[1..].chars().all(|c| c.is_ascii_digit()) && text[i + 6..].starts_with('"') {
-                out.insert(code.to_string());
+    let mut dirs = vec![Path::new(env!("CARGO_MANIFEST_DIR")).join("../language/src")];
+    while let Some(dir) = dirs.pop() {
+        for path in std::fs::read_dir(dir).unwrap().filter_map(Result::ok).map(|e| e.path()) {
+            if path.is_dir() {
+                dirs.push(path);
+                continue;
+            }
+            // Skip unit tests: they build sample diagnostics with arbitrary codes.
+            if path.extension().is_none_or(|x| x != "rs") || path.file_name().is_some_and(|n| n == "tests.rs") {
+                continue;
+            }
+            let Ok(text) = std::fs::read_to_string(&path) else { continue };
+            let text = text.split("#[cfg(test)]").next().unwrap_or("");
+            for (i, _) in text.match_indices("\"E0") {
+                let code = &text[i + 1..(i + 6).min(text.len())];
+                if code.len() == 5 && code[1..].chars().all(|c| c.is_ascii_digit()) && text[i + 6..].starts_with('"') {
+                    out.insert(code.to_string());
+                }
             }
         }
     }
