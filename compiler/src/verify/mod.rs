@@ -162,9 +162,9 @@ pub fn sole_corners(f: &FootState, foot: Foot, sole: &SoleGeometry) -> [[f64; 3]
     out
 }
 
-/// Ground contact points of a foot (world xy): four corners when flat, an edge when rolling.
-fn contact_points(f: &FootState, foot: Foot, sole: &SoleGeometry, out: &mut Vec<[f64; 2]>) {
-    let c = sole_corners(f, foot, sole);
+/// Ground contact points of a foot with sole `corners` ([`sole_corners`]; world xy): four
+/// corners when flat, an edge when rolling.
+fn contact_points(f: &FootState, corners: &[[f64; 3]; 4], out: &mut Vec<[f64; 2]>) {
     let idx: &[usize] = match f.contact {
         Contact::Flat => &[0, 1, 2, 3],
         Contact::Toe => &[1, 2],
@@ -172,7 +172,7 @@ fn contact_points(f: &FootState, foot: Foot, sole: &SoleGeometry, out: &mut Vec<
         Contact::Air => &[],
     };
     for &i in idx {
-        out.push([c[i][0], c[i][1]]);
+        out.push([corners[i][0], corners[i][1]]);
     }
 }
 
@@ -356,10 +356,11 @@ fn check_samples(
         };
         rep.samples += 1;
         let feet = &motion.feet[k];
+        let corners = [sole_corners(&feet[0], Foot::Left, sole), sole_corners(&feet[1], Foot::Right, sole)];
         // ZMP inside the support polygon with the gait's margin.
         points.clear();
-        contact_points(&feet[0], Foot::Left, sole, &mut points);
-        contact_points(&feet[1], Foot::Right, sole, &mut points);
+        contact_points(&feet[0], &corners[0], &mut points);
+        contact_points(&feet[1], &corners[1], &mut points);
         convex_hull(&points, &mut hull);
         let z = motion.zmp[k];
         let margin = signed_distance(&hull, z);
@@ -489,7 +490,6 @@ fn check_samples(
             }
         }
         // Penetration, foot–foot collision, swing clearance.
-        let corners = [sole_corners(&feet[0], Foot::Left, sole), sole_corners(&feet[1], Foot::Right, sole)];
         for (i, foot) in [Foot::Left, Foot::Right].into_iter().enumerate() {
             let f = &feet[i];
             for c in &corners[i] {
