@@ -175,13 +175,12 @@ fn navigate_on(
     )
 }
 
-/// A goal behind the start on open floor, where the dynamic calling gives T_a alone: the stance
-/// turns round on forward, gently curving steps, which neither the distance bound nor the
-/// descent guide knows. The start faces away, so the guided round orders by the open-floor
-/// guide from its first expansion: before, A* alone had no plan after 100 k expansions for a
-/// goal 1 m behind and auto handed over to the RRT, which had none within 300 ms either (or one
-/// of 86–100 steps beside it); with the guide only once the round had stalled, the first plans
-/// came after 3,036–3,593 expansions.
+/// A goal behind the start on open floor. The start faces away from a goal in sight, so the
+/// dynamic calling expands every set and the stance turns on the spot (15–26 steps, the first
+/// plan after 18–26 expansions). With T_a alone there, as before session 20, it turned round on
+/// forward, gently curving steps: two arcs and the walk between, 30–40 steps, after up to 500
+/// expansions with the open-floor guide (A* alone had no plan after 100 k expansions for a goal
+/// 1 m behind).
 #[test]
 fn a_goal_behind_the_start_on_open_floor_is_planned_by_a_star() {
     use language::ir::Pose2;
@@ -194,13 +193,13 @@ fn a_goal_behind_the_start_on_open_floor_is_planned_by_a_star() {
         assert!(astar.failure.is_none(), "{case}: {:?}", astar.failure);
         let (expansions, _) = astar.first_solution.expect("a first plan");
         eprintln!("{case}: first plan after {expansions} expansions, {} steps", astar.steps.len());
-        assert!(expansions <= 500, "{case}: first plan after {expansions} expansions");
-        // Two turns round on T_a's arcs and the walk between: some 30–40 steps, not 90.
-        assert!(astar.steps.len() <= 42, "{case}: {} steps", astar.steps.len());
+        assert!(expansions <= 100, "{case}: first plan after {expansions} expansions");
+        // Turning on the spot, the walk and the turn into the goal's heading: no arcs.
+        assert!(astar.steps.len() <= 28, "{case}: {} steps", astar.steps.len());
         let auto = navigate_on(&map, start, goal, PlannerChoice::Auto, 0.3);
         assert!(auto.failure.is_none(), "{case}, auto: {:?}", auto.failure);
         assert_eq!(auto.report.planner, "A*", "{case}: auto keeps A*'s plan");
-        assert!(auto.steps.len() <= 42, "{case}, auto: {} steps", auto.steps.len());
+        assert!(auto.steps.len() <= 28, "{case}, auto: {} steps", auto.steps.len());
     }
 }
 

@@ -2,7 +2,7 @@
 //! a long step onto or off a platform, or one the lattice rounds past 0.20 m, can fold or
 //! overstretch a leg (E0501). Where the gait rejects a `navigate`'s swing, `compile` plans again
 //! without it and without every swing that asks more of the legs. Each mission here came from a
-//! random campaign (the first from seed 99's 400 navigations, one of the two that needed it):
+//! random campaign (the first from seed 99's 400 navigations):
 //! its first plan is rejected, and the mission verifies after planning again.
 
 use compiler::footstep::{FootstepParams, PlanOptions, plan_mission};
@@ -43,24 +43,26 @@ fn check(map: &str, navigate: &str, first_error: &str) -> compiler::pipeline::Co
 
 #[test]
 fn a_step_the_leg_cannot_reach_is_planned_again() {
-    // The first plan has a step the left leg cannot reach at t = 42.4 s (340.1 mm from the
-    // hip, 345 mm of reach: the hip would pitch to 0.50 rad, beyond its limit).
+    // The first plan has a step the right leg cannot follow at t = 25.6 s: its ankle would
+    // pitch to −1.007 rad, past its −1.0 rad limit (seed 99's navigation 162 since session 20's
+    // dynamic calling; the mission before got a first plan the gait walks).
     check(
-        "resolution 1 cm {\n  platform at (1.59 m, 0.41 m) size (0.60 m, 0.60 m) height 3.8 cm\n  strip at (2.27 m, 0.72 m) size (0.67 m, 0.05 m) height 0.8 cm\n  stairs at (3.55 m, 1.95 m) facing 90 deg steps 4 rise 5.9 cm tread 16 cm\n}",
-        "mission m on arena start (0.98 m, 1.30 m) facing 180 deg {\n  navigate to (3.12 m, 1.29 m) facing 40 deg planner auto deadline 300 ms\n}",
+        "resolution 5 cm {\n  platform at (2.19 m, 1.41 m) size (0.60 m, 0.60 m) height 4.8 cm\n  box at (2.85 m, 0.61 m) size (0.40 m, 0.30 m) height 50 cm yaw 78 deg\n}",
+        "mission m on arena start (1.54 m, 1.96 m) facing 90 deg {\n  navigate to (3.17 m, 0.58 m) facing 110 deg planner auto deadline 300 ms\n}",
         "E0501",
     );
 }
 
 #[test]
-fn an_rrt_step_on_stairs_a_leg_cannot_follow_is_planned_again_and_the_result_is_deterministic() {
-    // The RRT's first plan takes a step on the 5 cm map's stairs that a leg cannot follow (the
-    // trailing hip would pitch to 0.50 rad, outside its limits); planning again with the
-    // seeded RRT is deterministic too. (The mission before, a lattice-rounded 0.202 m step up
-    // a 4.6 cm tread, got a first plan the gait walks once the RRT's extensions ordered by the
-    // open-floor guide.)
-    let map = "resolution 5 cm {\n  stairs at (2.0 m, 2.0 m) facing 0 deg steps 3 rise 4.0 cm tread 20 cm\n  platform at (3.2 m, 1.0 m) size (0.6 m, 0.6 m) height 4.5 cm\n}";
-    let nav = "mission m on arena start (1.64 m, 0.67 m) facing 270 deg {\n  navigate to (1.53 m, 3.36 m) facing 285 deg planner rrt deadline 300 ms\n}";
+fn an_rrt_step_a_leg_cannot_follow_is_planned_again_and_the_result_is_deterministic() {
+    // The RRT's first plan takes a step at t = 7.7 s, leaving the 4.6 cm platform the start
+    // stands on, that the left leg cannot follow: its ankle would pitch to −1.003 rad, past its
+    // −1.0 rad limit (seed 7's navigation 50 under `planner rrt`, since session 20's
+    // dynamic calling; the missions before, a step on a 5 cm map's stairs and a lattice-rounded
+    // 0.202 m step up a 4.6 cm tread, got first plans the gait walks); planning again with the
+    // seeded RRT is deterministic too.
+    let map = "resolution 1 cm {\n  platform at (1.81 m, 3.07 m) size (0.60 m, 0.60 m) height 2.7 cm\n  platform at (2.89 m, 1.98 m) size (0.60 m, 0.60 m) height 2.3 cm\n  platform at (0.71 m, 0.63 m) size (0.60 m, 0.60 m) height 4.6 cm\n}";
+    let nav = "mission m on arena start (0.56 m, 0.79 m) facing 0 deg {\n  navigate to (3.28 m, 0.52 m) facing 68 deg planner rrt deadline 300 ms\n}";
     let a = check(map, nav, "E0501");
     let b = check(map, nav, "E0501");
     assert!(a.bundle.to_bytes() == b.bundle.to_bytes(), "planning again is not deterministic");

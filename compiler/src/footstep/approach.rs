@@ -330,11 +330,13 @@ pub const GUIDE_CELL: f64 = 0.05;
 /// The open-floor guide: the step and turn cost of the model's own dynamic calling on an empty
 /// floor, as a function of the support foot's pose relative to the goal (the goal's frame, as
 /// the approach table). On open floor the search expands T_a alone (forward steps turning one
-/// bin at most) unless the goal is within reach, so a stance facing away from the goal has to
-/// walk an arc to turn round, which neither the distance bound nor the approach table (every
-/// placement everywhere) knows. The table is an estimate, not a bound: each cell stands for its
-/// centre, and next to obstacles or the map's edge the search may expand more placements than
-/// it assumes. A*'s first, guided round orders by it; no bound depends on it.
+/// bin at most) unless the goal is within reach or the stance faces away from it, so a stance
+/// turned a little off the way has to curve back on T_a's arcs, which neither the distance
+/// bound nor the approach table (every placement everywhere) knows. The table is an estimate,
+/// not a bound: each cell stands for its centre, next to obstacles or the map's edge the search
+/// may expand more placements than it assumes, and it leaves out the stances facing away
+/// ([`super::model::escalate`]; tabulating them would try every placement from every cell), so
+/// it over-estimates those. A*'s first, guided round orders by it; no bound depends on it.
 #[derive(Clone, Debug)]
 pub struct OpenFloorGuide {
     n: usize,

@@ -335,6 +335,25 @@ impl DistanceToGoal {
         ((d - 2.0 * std::f64::consts::SQRT_2 * self.cell) / OCTILE).max(euclid)
     }
 
+    /// Whether the goal is in sight from `(x, y)`: the grid's distance is no longer than an
+    /// unobstructed straight line into the goal disk would give it (the octile factor and two
+    /// coarse cells), so the bearing to the goal is the way there; `false` outside the grid and
+    /// where no path leaves.
+    #[inline]
+    pub fn in_sight(&self, x: f64, y: f64) -> bool {
+        let straight = (((x - self.goal[0]).powi(2) + (y - self.goal[1]).powi(2)).sqrt() - self.goal_radius).max(0.0);
+        if !self.bounded {
+            return true;
+        }
+        let fx = (x - self.origin[0]) / self.cell;
+        let fy = (y - self.origin[1]) / self.cell;
+        if fx < 0.0 || fy < 0.0 || fx as usize >= self.nx || fy as usize >= self.ny {
+            return false;
+        }
+        let d = self.dist[fy as usize * self.nx + fx as usize] as f64;
+        d <= straight * OCTILE + 2.0 * std::f64::consts::SQRT_2 * self.cell + 1e-6
+    }
+
     /// A lower bound (m) on the path length of the `left` (or right) ankle from `(x, y)` to any
     /// goal foothold of that foot: the geodesic bound, or the straight distance to the foot's own
     /// goal disk, whichever is larger.

@@ -301,27 +301,43 @@ impl TransitionModel {
     }
 }
 
+/// How far (rad) the support's heading may turn from the bearing to the goal before the dynamic
+/// calling expands every set ([`escalate`]): T_a's curves turn that far in four steps.
+pub const FACING_AWAY: f64 = std::f64::consts::FRAC_PI_4;
+
 /// The dynamic calling of T_a … T_d: the assessment of the reachable area already expanded.
 ///
 /// A footstep is expanded with T_a first. After expanding set `level` (0 = T_a), the search
 /// calls this with how many of that set's placements land on a valid foothold within the step
 /// height (`valid` of `tried`; the swing is only checked on edges the search can use), whether the
 /// support foot's reachable area is clear (no hazard within reach plus a sole of the support
-/// ankle, from the distance transform) and whether the goal is within reach. It answers whether
-/// to go on to the next set:
+/// ankle, from the distance transform), whether the goal is within reach and whether the support
+/// faces away from the goal (its heading more than [`FACING_AWAY`] off the bearing to the goal).
+/// It answers whether to go on to the next set:
 ///
 /// - near the goal: always up to T_d, so the final placements can line the feet up at the goal;
+/// - facing away from the goal: always up to T_d, so the robot can turn toward it where it
+///   stands: T_a holds forward steps that lead away from the goal and turns of one heading bin
+///   a step, on which turning round walks an arc (the combined example's second `approach` went
+///   0.7 m the wrong way first, 38 steps where 29 do);
 /// - in a clear area: never (T_a holds the straight and gently curving steps an optimal sequence
 ///   uses there);
 /// - otherwise: when fewer than `min_valid_fraction[level]` of the placements tried so far were
 ///   valid (T_a → T_b below 100 %, T_b → T_c below 70 %, T_c → T_d below 50 %): obstacles cut
 ///   into the moon-shaped area and finer placements are needed to thread between them.
-pub fn escalate(level: usize, valid: usize, tried: usize, clear_area: bool, near_goal: bool) -> bool {
+pub fn escalate(
+    level: usize,
+    valid: usize,
+    tried: usize,
+    clear_area: bool,
+    near_goal: bool,
+    facing_away: bool,
+) -> bool {
     const MIN_VALID_FRACTION: [f64; 3] = [1.0, 0.7, 0.5];
     if level >= 3 {
         return false;
     }
-    if near_goal {
+    if near_goal || facing_away {
         return true;
     }
     if clear_area {
@@ -364,11 +380,15 @@ mod tests {
 
     #[test]
     fn escalation_follows_the_assessment() {
-        assert!(!escalate(0, 5, 5, false, false));
-        assert!(escalate(0, 4, 5, false, false));
-        assert!(!escalate(0, 3, 5, true, false));
-        assert!(escalate(2, 0, 13, true, true));
-        assert!(!escalate(3, 0, 25, false, true));
+        assert!(!escalate(0, 5, 5, false, false, false));
+        assert!(escalate(0, 4, 5, false, false, false));
+        assert!(!escalate(0, 3, 5, true, false, false));
+        assert!(escalate(2, 0, 13, true, true, false));
+        assert!(!escalate(3, 0, 25, false, true, false));
+        // Facing away, even on clear floor with every placement valid: up to T_d.
+        assert!(escalate(0, 5, 5, true, false, true));
+        assert!(escalate(2, 13, 13, true, false, true));
+        assert!(!escalate(3, 25, 25, true, false, true));
     }
 
     #[test]

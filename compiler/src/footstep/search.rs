@@ -50,7 +50,7 @@
 
 use super::approach::{ApproachTable, OpenFloorGuide};
 use super::heuristic::DistanceToGoal;
-use super::model::{TransitionModel, escalate};
+use super::model::{FACING_AWAY, TransitionModel, escalate};
 use super::open_list::OpenList;
 use super::params::{FootstepParams, PlanOptions};
 use super::validity::{
@@ -1117,7 +1117,8 @@ impl<'a> Graph<'a> {
     }
 
     /// Whether the support `f`'s reachable area is clear: no hazard within reach plus a sole
-    /// (the dynamic calling then expands T_a alone, see [`escalate`]).
+    /// (the dynamic calling then expands T_a alone unless the support faces away from the goal,
+    /// see [`escalate`]).
     fn in_clear_area(&self, f: &Foothold) -> bool {
         self.terrain.clearance(f.x, f.y) >= self.reach + self.sole_radius + self.params.clearance
     }
@@ -1135,6 +1136,8 @@ impl<'a> Graph<'a> {
         let other = self.other_foot(id);
         let reach = self.reach;
         let near_goal = dist(hold.x - self.goal.pose.x, hold.y - self.goal.pose.y) <= 2.0 * reach + self.goal.tolerance;
+        let bearing = (self.goal.pose.y - hold.y).atan2(self.goal.pose.x - hold.x);
+        let facing_away = wrap(bearing - hold.yaw).abs() > FACING_AWAY && self.heuristic.in_sight(hold.x, hold.y);
         let clear_area = self.in_clear_area(&hold);
         let placing_left = !foot.left();
         let side = if placing_left { 0 } else { 1 };
@@ -1182,7 +1185,7 @@ impl<'a> Graph<'a> {
                 }
             }
             start = end;
-            if !escalate(level, valid, tried, clear_area, near_goal) {
+            if !escalate(level, valid, tried, clear_area, near_goal, facing_away) {
                 break;
             }
         }
