@@ -176,8 +176,8 @@ fn navigate_on(
 }
 
 /// A goal behind the start on open floor. The start faces away from a goal in sight, so the
-/// dynamic calling expands every set and the stance turns on the spot (15–26 steps, the first
-/// plan after 18–26 expansions). With T_a alone there, as before session 20, it turned round on
+/// dynamic calling expands T_b's turns and T_c's pivots and the stance turns on the spot (14–26
+/// steps, the first plan after 18–26 expansions). With T_a alone there, as before session 20, it turned round on
 /// forward, gently curving steps: two arcs and the walk between, 30–40 steps, after up to 500
 /// expansions with the open-floor guide (A* alone had no plan after 100 k expansions for a goal
 /// 1 m behind).

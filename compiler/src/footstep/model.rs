@@ -302,8 +302,11 @@ impl TransitionModel {
 }
 
 /// How far (rad) the support's heading may turn from the bearing to the goal before the dynamic
-/// calling expands every set ([`escalate`]): T_a's curves turn that far in four steps.
+/// calling expands the turning sets ([`escalate`]): T_a's curves turn that far in four steps.
 pub const FACING_AWAY: f64 = std::f64::consts::FRAC_PI_4;
+/// The sets a support facing away escalates past whatever their placements' validity: T_a and
+/// T_b, so it expands T_c at least (T_b's 22.5° turns and T_c's 33.75° pivot).
+const FACING_AWAY_SETS: usize = 2;
 
 /// The dynamic calling of T_a … T_d: the assessment of the reachable area already expanded.
 ///
@@ -316,10 +319,12 @@ pub const FACING_AWAY: f64 = std::f64::consts::FRAC_PI_4;
 /// It answers whether to go on to the next set:
 ///
 /// - near the goal: always up to T_d, so the final placements can line the feet up at the goal;
-/// - facing away from the goal: always up to T_d, so the robot can turn toward it where it
-///   stands: T_a holds forward steps that lead away from the goal and turns of one heading bin
-///   a step, on which turning round walks an arc (the combined example's second `approach` went
-///   0.7 m the wrong way first, 38 steps where 29 do);
+/// - facing away from the goal: up to T_c at least, so the robot can turn toward it where it
+///   stands on T_b's turns and T_c's pivots (T_a holds forward steps that lead away from the
+///   goal and turns of one heading bin a step, on which turning round walks an arc: the combined
+///   example's second `approach` went 0.7 m the wrong way first, 38 steps where 31 do), and on
+///   to T_d as the rules below ask (all of T_d everywhere a stance faces away made combined's
+///   build 1.5× slower for two steps less);
 /// - in a clear area: never (T_a holds the straight and gently curving steps an optimal sequence
 ///   uses there);
 /// - otherwise: when fewer than `min_valid_fraction[level]` of the placements tried so far were
@@ -337,7 +342,7 @@ pub fn escalate(
     if level >= 3 {
         return false;
     }
-    if near_goal || facing_away {
+    if near_goal || (facing_away && level < FACING_AWAY_SETS) {
         return true;
     }
     if clear_area {
@@ -385,10 +390,13 @@ mod tests {
         assert!(!escalate(0, 3, 5, true, false, false));
         assert!(escalate(2, 0, 13, true, true, false));
         assert!(!escalate(3, 0, 25, false, true, false));
-        // Facing away, even on clear floor with every placement valid: up to T_d.
+        // Facing away, even on clear floor with every placement valid: up to T_c (its pivots),
+        // and on to T_d only as the assessment asks.
         assert!(escalate(0, 5, 5, true, false, true));
-        assert!(escalate(2, 13, 13, true, false, true));
-        assert!(!escalate(3, 25, 25, true, false, true));
+        assert!(escalate(1, 10, 10, true, false, true));
+        assert!(!escalate(2, 13, 13, true, false, true));
+        assert!(!escalate(2, 13, 13, false, false, true));
+        assert!(escalate(2, 5, 13, false, false, true));
     }
 
     #[test]

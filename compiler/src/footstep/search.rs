@@ -1117,7 +1117,7 @@ impl<'a> Graph<'a> {
     }
 
     /// Whether the support `f`'s reachable area is clear: no hazard within reach plus a sole
-    /// (the dynamic calling then expands T_a alone unless the support faces away from the goal,
+    /// (the dynamic calling then expands T_a alone unless the support faces away from the goal:
     /// see [`escalate`]).
     fn in_clear_area(&self, f: &Foothold) -> bool {
         self.terrain.clearance(f.x, f.y) >= self.reach + self.sole_radius + self.params.clearance
