@@ -315,24 +315,36 @@ impl DistanceToGoal {
         out
     }
 
-    /// A lower bound (m) on the length of any ankle path from `(x, y)` into the goal disk;
-    /// `+∞` if none exists.
+    /// The straight distance (m) from `(x, y)` into the goal disk.
     #[inline]
-    pub fn lower_bound(&self, x: f64, y: f64) -> f64 {
-        if !self.bounded {
-            return (((x - self.goal[0]).powi(2) + (y - self.goal[1]).powi(2)).sqrt() - self.goal_radius).max(0.0);
-        }
+    fn straight_to_disk(&self, x: f64, y: f64) -> f64 {
+        (((x - self.goal[0]).powi(2) + (y - self.goal[1]).powi(2)).sqrt() - self.goal_radius).max(0.0)
+    }
+
+    /// The grid's distance (m) at `(x, y)`: `+∞` outside the grid and where no path leaves.
+    #[inline]
+    fn grid_distance(&self, x: f64, y: f64) -> f64 {
         let fx = (x - self.origin[0]) / self.cell;
         let fy = (y - self.origin[1]) / self.cell;
         if fx < 0.0 || fy < 0.0 || fx as usize >= self.nx || fy as usize >= self.ny {
             return f64::INFINITY;
         }
-        let d = self.dist[fy as usize * self.nx + fx as usize] as f64;
-        let euclid = (((x - self.goal[0]).powi(2) + (y - self.goal[1]).powi(2)).sqrt() - self.goal_radius).max(0.0);
+        self.dist[fy as usize * self.nx + fx as usize] as f64
+    }
+
+    /// A lower bound (m) on the length of any ankle path from `(x, y)` into the goal disk;
+    /// `+∞` if none exists.
+    #[inline]
+    pub fn lower_bound(&self, x: f64, y: f64) -> f64 {
+        let straight = self.straight_to_disk(x, y);
+        if !self.bounded {
+            return straight;
+        }
+        let d = self.grid_distance(x, y);
         if !d.is_finite() {
             return f64::INFINITY;
         }
-        ((d - 2.0 * std::f64::consts::SQRT_2 * self.cell) / OCTILE).max(euclid)
+        ((d - 2.0 * std::f64::consts::SQRT_2 * self.cell) / OCTILE).max(straight)
     }
 
     /// Whether the goal is in sight from `(x, y)`: the grid's distance is no longer than an
@@ -341,17 +353,9 @@ impl DistanceToGoal {
     /// where no path leaves.
     #[inline]
     pub fn in_sight(&self, x: f64, y: f64) -> bool {
-        let straight = (((x - self.goal[0]).powi(2) + (y - self.goal[1]).powi(2)).sqrt() - self.goal_radius).max(0.0);
-        if !self.bounded {
-            return true;
-        }
-        let fx = (x - self.origin[0]) / self.cell;
-        let fy = (y - self.origin[1]) / self.cell;
-        if fx < 0.0 || fy < 0.0 || fx as usize >= self.nx || fy as usize >= self.ny {
-            return false;
-        }
-        let d = self.dist[fy as usize * self.nx + fx as usize] as f64;
-        d <= straight * OCTILE + 2.0 * std::f64::consts::SQRT_2 * self.cell + 1e-6
+        !self.bounded
+            || self.grid_distance(x, y)
+                <= self.straight_to_disk(x, y) * OCTILE + 2.0 * std::f64::consts::SQRT_2 * self.cell + 1e-6
     }
 
     /// A lower bound (m) on the path length of the `left` (or right) ankle from `(x, y)` to any

@@ -315,7 +315,8 @@ const FACING_AWAY_SETS: usize = 2;
 /// height (`valid` of `tried`; the swing is only checked on edges the search can use), whether the
 /// support foot's reachable area is clear (no hazard within reach plus a sole of the support
 /// ankle, from the distance transform), whether the goal is within reach and whether the support
-/// faces away from the goal (its heading more than [`FACING_AWAY`] off the bearing to the goal).
+/// faces away from a goal in sight (its heading more than [`FACING_AWAY`] off the bearing to the
+/// goal, where the heuristic's grid distance shows the straight line to be the way there).
 /// It answers whether to go on to the next set:
 ///
 /// - near the goal: always up to T_d, so the final placements can line the feet up at the goal;
