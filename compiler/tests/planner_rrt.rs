@@ -420,3 +420,23 @@ fn the_hand_over_round_runs_on_until_a_star_has_its_own_plan() {
     assert_eq!((own, cost), (None, 50_000));
     assert!(epsilon.is_finite() && epsilon >= 1.0, "ε {epsilon}");
 }
+
+/// The RRT's extensions keep T_a's forward steps where a stance faces away from their aim (the
+/// dynamic calling's `turn_toward_goal` is off for them): turning toward every random aim on
+/// the spot spent their 300 expansions, and this goal behind a 4.4 cm strip (from seed 99's
+/// random navigations; A* stagnates and auto hands over) had no plan within its 300 ms (E0407,
+/// 90 steps at 1 s). With T_a in the extensions: 38 steps.
+#[test]
+fn rrt_extensions_reach_a_goal_behind_a_strip_within_the_deadline() {
+    let text = "use robot thbip2\nuse gait natural\nmap arena 4 m x 4 m resolution 1 cm {\n  box at (3.24 m, 3.42 m) size (0.40 m, 0.30 m) height 50 cm yaw 82 deg\n  strip at (2.80 m, 1.03 m) size (0.91 m, 0.05 m) height 4.4 cm\n  stairs at (2.06 m, 3.48 m) facing 90 deg steps 4 rise 3.7 cm tread 26 cm\n  platform at (1.13 m, 0.47 m) size (0.60 m, 0.60 m) height 2.9 cm\n}\nmission m on arena start (2.44 m, 2.17 m) facing 90 deg {\n  navigate to (2.66 m, 0.81 m) facing 99 deg planner auto deadline 300 ms\n}\n";
+    let mut db = language::SourceDb::new();
+    let root = db.add("behind_strip.walk", text);
+    let program = language::check_source(&mut db, root, &language::RealFs).program.expect("mission parses");
+    let m = &program.missions[0];
+    let map = GridMap::from_decl(m.map.as_ref().expect("a map"), &|p| std::fs::read(p)).unwrap();
+    let model = compiler::robot::Model::thbip2().unwrap();
+    let out = plan_mission_detailed(m, &map, &FootstepParams::from_model(&model), &PlanOptions::default());
+    assert!(out.diagnostics.is_empty(), "{:?}", out.diagnostics.iter().map(|d| &d.message).collect::<Vec<_>>());
+    let steps = out.plan.actions.iter().filter(|a| matches!(a.action, Action::Step { .. })).count();
+    assert!(steps <= 45, "{steps} steps");
+}

@@ -325,7 +325,9 @@ const FACING_AWAY_SETS: usize = 2;
 ///   goal and turns of one heading bin a step, on which turning round walks an arc: the combined
 ///   example's second `approach` went 0.7 m the wrong way first, 38 steps where 31 do), and on
 ///   to T_d as the rules below ask (all of T_d everywhere a stance faces away made combined's
-///   build 1.5× slower for two steps less);
+///   build 1.5× slower for two steps less). The RRT's extensions, toward aims of any heading,
+///   pass `false` ([`super::search::Graph::turn_toward_goal`]): turning toward each random aim
+///   cost them their reach (a goal behind a strip: no plan within 300 ms, 90 steps at 1 s);
 /// - in a clear area: never (T_a holds the straight and gently curving steps an optimal sequence
 ///   uses there);
 /// - otherwise: when fewer than `min_valid_fraction[level]` of the placements tried so far were

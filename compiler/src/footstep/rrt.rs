@@ -318,6 +318,7 @@ fn extend(
     // Most states this greedy search reaches are never expanded: their swings are checked only
     // when they are (2.4× cheaper expansions on `narrow`, ~1.5× more of them).
     local.lazy_swings = true;
+    local.turn_toward_goal = false;
     let Ok(root) = local.add_root(from.support, from.other) else { return (None, 0) };
     let limits = Limits { max_expansions: budget, wall: None, stagnation: None, first_plan: true };
     let r = ara_star(&mut local, &[root], limits, t0);

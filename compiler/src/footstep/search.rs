@@ -572,6 +572,9 @@ pub struct Graph<'a> {
     /// geodesic's descent (`heading_guide`). Not a lower bound: the round it orders
     /// claims no ε, and the bound is computed without it.
     pub guide_heading: bool,
+    /// Expand the turning sets where the support faces away from the goal ([`escalate`]); the
+    /// RRT's extensions, toward aims of any heading, keep T_a's forward steps there.
+    pub turn_toward_goal: bool,
     /// Check a swing only when the search expands the state it reached, not when it reaches it
     /// (the RRT's extensions: most states a greedy local search reaches are never expanded).
     /// The path to a state is then only known clear up to [`Graph::valid_prefix`].
@@ -751,6 +754,7 @@ impl<'a> Graph<'a> {
             goal_frame: goal_frame(goal),
             expansions: 0,
             guide_heading: false,
+            turn_toward_goal: true,
             lazy_swings: false,
             check_swings_at_once: false,
             deferred_blocked: 0,
@@ -801,6 +805,7 @@ impl<'a> Graph<'a> {
             goal_frame: goal_frame(goal),
             expansions: 0,
             guide_heading: false,
+            turn_toward_goal: self.turn_toward_goal,
             lazy_swings: false,
             check_swings_at_once: false,
             deferred_blocked: 0,
@@ -1137,7 +1142,9 @@ impl<'a> Graph<'a> {
         let reach = self.reach;
         let near_goal = dist(hold.x - self.goal.pose.x, hold.y - self.goal.pose.y) <= 2.0 * reach + self.goal.tolerance;
         let bearing = (self.goal.pose.y - hold.y).atan2(self.goal.pose.x - hold.x);
-        let facing_away = wrap(bearing - hold.yaw).abs() > FACING_AWAY && self.heuristic.in_sight(hold.x, hold.y);
+        let facing_away = self.turn_toward_goal
+            && wrap(bearing - hold.yaw).abs() > FACING_AWAY
+            && self.heuristic.in_sight(hold.x, hold.y);
         let clear_area = self.in_clear_area(&hold);
         let placing_left = !foot.left();
         let side = if placing_left { 0 } else { 1 };
