@@ -22,7 +22,7 @@
 //! `coarse cells × heights` millimetres. Maps with more than [`MAX_LEVELS`] heights, or one,
 //! get no bound.
 
-use super::heuristic::{CoarseGrid, neighbours};
+use super::heuristic::{CoarseGrid, cell_at, neighbours};
 use crate::world::terrain::{Terrain, distance_transform};
 use crate::world::{CellKind, GridMap};
 
@@ -146,12 +146,8 @@ impl ClimbBound {
         if self.rest.is_empty() {
             return 0;
         }
-        let (fx, fy) = ((x - self.origin[0]) / self.cell, (y - self.origin[1]) / self.cell);
-        if fx < 0.0 || fy < 0.0 || fx >= self.nx as f64 || fy >= self.ny as f64 {
-            return 0;
-        }
+        let Some(c) = cell_at(self.origin, self.cell, self.nx, self.ny, x, y) else { return 0 };
         let Ok(j) = self.levels.binary_search(&z_mm) else { return 0 };
-        let c = fy as usize * self.nx + fx as usize;
         self.rest[c * self.levels.len() + j] as u32
     }
 

@@ -324,12 +324,7 @@ impl DistanceToGoal {
     /// The grid's distance (m) at `(x, y)`: `+∞` outside the grid and where no path leaves.
     #[inline]
     fn grid_distance(&self, x: f64, y: f64) -> f64 {
-        let fx = (x - self.origin[0]) / self.cell;
-        let fy = (y - self.origin[1]) / self.cell;
-        if fx < 0.0 || fy < 0.0 || fx as usize >= self.nx || fy as usize >= self.ny {
-            return f64::INFINITY;
-        }
-        self.dist[fy as usize * self.nx + fx as usize] as f64
+        cell_at(self.origin, self.cell, self.nx, self.ny, x, y).map_or(f64::INFINITY, |i| self.dist[i] as f64)
     }
 
     /// A lower bound (m) on the length of any ankle path from `(x, y)` into the goal disk;
@@ -437,12 +432,8 @@ impl DistanceToGoal {
         if !self.bounded {
             return Some((self.goal[1] - y).atan2(self.goal[0] - x));
         }
-        let fx = (x - self.origin[0]) / self.cell;
-        let fy = (y - self.origin[1]) / self.cell;
-        if fx < 0.0 || fy < 0.0 || fx as usize >= self.nx || fy as usize >= self.ny {
-            return None;
-        }
-        let d = *self.descent.get(fy as usize * self.nx + fx as usize)?;
+        let i = cell_at(self.origin, self.cell, self.nx, self.ny, x, y)?;
+        let d = *self.descent.get(i)?;
         (!d.is_nan()).then_some(d as f64)
     }
 
@@ -474,7 +465,6 @@ pub const LOOK_AHEAD: f64 = 0.5;
 pub const GUIDE_BERTH: f64 = 0.3;
 pub const GUIDE_CROWDING: f32 = 8.0;
 
-/// The 8-neighbours of cell `i` of an `nx × ny` grid, and whether each is diagonal.
 /// The heuristic's coarse grid over a map: cells of `factor` fine cells a side (`cell` m, at
 /// least 5 cm), `nx × ny` of them, from the map's origin.
 #[derive(Clone, Copy, Debug)]
@@ -503,6 +493,17 @@ impl CoarseGrid {
         let (qx, qy) = (centre[0].clamp(x0, x0 + self.cell), centre[1].clamp(y0, y0 + self.cell));
         (qx - centre[0]).hypot(qy - centre[1]) <= radius
     }
+}
+
+/// The index of the cell holding `(x, y)` on an `nx × ny` grid of `cell` m from `origin`; `None`
+/// outside it.
+#[inline]
+pub(super) fn cell_at(origin: [f64; 2], cell: f64, nx: usize, ny: usize, x: f64, y: f64) -> Option<usize> {
+    let (fx, fy) = ((x - origin[0]) / cell, (y - origin[1]) / cell);
+    if fx < 0.0 || fy < 0.0 || fx as usize >= nx || fy as usize >= ny {
+        return None;
+    }
+    Some(fy as usize * nx + fx as usize)
 }
 
 /// The 8-connected neighbours of cell `i` on an `nx × ny` grid, with whether each is diagonal.

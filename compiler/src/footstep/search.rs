@@ -1141,9 +1141,9 @@ impl<'a> Graph<'a> {
         let other = self.other_foot(id);
         let reach = self.reach;
         let near_goal = dist(hold.x - self.goal.pose.x, hold.y - self.goal.pose.y) <= 2.0 * reach + self.goal.tolerance;
-        let bearing = (self.goal.pose.y - hold.y).atan2(self.goal.pose.x - hold.x);
+        let bearing = || (self.goal.pose.y - hold.y).atan2(self.goal.pose.x - hold.x);
         let facing_away = self.turn_toward_goal
-            && wrap(bearing - hold.yaw).abs() > FACING_AWAY
+            && wrap(bearing() - hold.yaw).abs() > FACING_AWAY
             && self.heuristic.in_sight(hold.x, hold.y);
         let clear_area = self.in_clear_area(&hold);
         let placing_left = !foot.left();
